@@ -1,0 +1,25 @@
+"""Experts: the policies pi* that label the learner's states (reference §3.3)."""
+
+from dagger_gym.experts.base import (
+    CallableExpert,
+    EnvExpert,
+    Expert,
+    ExpertError,
+    SB3Expert,
+    as_expert,
+    check_action_space,
+)
+from dagger_gym.experts.registry import expert_for, register_expert, shipped_expert_ids
+
+__all__ = [
+    "CallableExpert",
+    "EnvExpert",
+    "Expert",
+    "ExpertError",
+    "SB3Expert",
+    "as_expert",
+    "check_action_space",
+    "expert_for",
+    "register_expert",
+    "shipped_expert_ids",
+]

@@ -1,0 +1,58 @@
+"""No-regret online learners: how the next policy is chosen from the aggregated data (§3.1)."""
+
+from __future__ import annotations
+
+import difflib
+from typing import Any
+
+from dagger_gym.learners.base import LossFunction, OnlineLearner
+from dagger_gym.learners.losses import batch_to_torch, cost_sensitive_losses, imitation_losses
+from dagger_gym.learners.online import FTRL, FollowTheLeader, OnlineGradientDescent, WarmStartFTL
+
+LEARNERS: dict[str, type[OnlineLearner]] = {
+    "warm_ftl": WarmStartFTL,
+    "ftl": FollowTheLeader,
+    "ftrl": FTRL,
+    "ogd": OnlineGradientDescent,
+}
+"""Learner names usable as ``learner="..."`` in trainers and zoo files."""
+
+
+def make_learner(learner: OnlineLearner | str | None, **kwargs: Any) -> OnlineLearner:
+    """Build a learner from an instance, a name in :data:`LEARNERS`, or ``None`` (the default).
+
+    Args:
+        learner: The learner or its name.
+        **kwargs: Constructor arguments when a name is given.
+
+    Returns:
+        The learner.
+
+    Raises:
+        ValueError: For an unknown name, naming the closest one.
+    """
+    if isinstance(learner, OnlineLearner):
+        if kwargs:
+            raise ValueError("learner_kwargs apply to a learner given by name, not to an instance.")
+        return learner
+    name = "warm_ftl" if learner is None else learner
+    if name not in LEARNERS:
+        close = difflib.get_close_matches(str(name), list(LEARNERS), n=1)
+        hint = f" Did you mean {close[0]!r}?" if close else ""
+        raise ValueError(f"Unknown learner {name!r}.{hint} Choose one of {sorted(LEARNERS)}.")
+    return LEARNERS[name](**kwargs)
+
+
+__all__ = [
+    "FTRL",
+    "LEARNERS",
+    "FollowTheLeader",
+    "LossFunction",
+    "OnlineGradientDescent",
+    "OnlineLearner",
+    "WarmStartFTL",
+    "batch_to_torch",
+    "cost_sensitive_losses",
+    "imitation_losses",
+    "make_learner",
+]

@@ -1,0 +1,190 @@
+"""The no-regret online learner of the reduction (reference §3.1, §4.1).
+
+DAgger is Follow-the-Leader over rounds: round i's loss is the policy's imitation loss on the
+states D_i that round visited, and pi_(i+1) is chosen by an online learner from the losses so
+far. The trainer hands the learner the aggregated dataset and the indices of the new round; the
+learner decides which samples to fit and how (refit, warm start, regularise, or one gradient
+pass), so that any no-regret learner can sit inside the reduction and the trainer never knows
+which one it holds.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from dagger_gym.data import AggregatedDataset
+from dagger_gym.learners.losses import batch_to_torch, imitation_losses
+
+__all__ = ["LossFunction", "OnlineLearner"]
+
+LossFunction = Callable[[nn.Module, dict[str, Any]], torch.Tensor]
+"""Per-sample losses of a policy on a batch of torch tensors (``obs``, ``actions``, ...)."""
+
+
+class OnlineLearner(ABC):
+    """Chooses the next policy from the aggregated data: one round of online learning.
+
+    Args:
+        batch_size: Minibatch size of the gradient steps.
+        max_grad_norm: Gradient clipping (``None`` for none).
+    """
+
+    def __init__(self, batch_size: int = 64, max_grad_norm: float | None = 10.0) -> None:
+        if batch_size < 1:
+            raise ValueError(f"batch_size must be a positive integer, got {batch_size}.")
+        self.batch_size = batch_size
+        self.max_grad_norm = max_grad_norm
+        self.policy: nn.Module | None = None
+        self.optimizer: torch.optim.Optimizer | None = None
+        self.loss_fn: LossFunction = imitation_losses
+        self.device = torch.device("cpu")
+        self.rng = np.random.default_rng(0)
+
+    def setup(
+        self,
+        policy: nn.Module,
+        optimizer: torch.optim.Optimizer,
+        device: torch.device | str = "cpu",
+        seed: int | None = None,
+        loss_fn: LossFunction | None = None,
+    ) -> None:
+        """Attach the learner to the policy it trains.
+
+        Args:
+            policy: The policy (an SB3 ``BasePolicy`` or any module ``loss_fn`` understands).
+            optimizer: Its optimizer.
+            device: Where batches go.
+            seed: Seed of the minibatch sampling.
+            loss_fn: Per-sample loss; default: negative log-likelihood of the expert's action.
+        """
+        self.policy = policy
+        self.optimizer = optimizer
+        self.device = torch.device(device)
+        self.rng = np.random.default_rng(seed)
+        if loss_fn is not None:
+            self.loss_fn = loss_fn
+
+    # ------------------------------------------------------------------ the online step
+    @abstractmethod
+    def update(
+        self, dataset: AggregatedDataset, new_indices: np.ndarray, round_number: int
+    ) -> dict[str, float]:
+        """Choose pi_(i+1) after round ``round_number`` added ``new_indices`` to ``dataset``.
+
+        Args:
+            dataset: The aggregated dataset D (including the new round).
+            new_indices: Indices of D_i, the samples of the round just collected.
+            round_number: i, 1-based.
+
+        Returns:
+            Statistics to log (at least ``train_loss``: the mean loss of the last steps).
+        """
+
+    # ------------------------------------------------------------------ helpers
+    def mean_loss(self, dataset: AggregatedDataset, indices: np.ndarray | None = None) -> float:
+        """Weighted mean loss of the current policy on ``indices`` (default: all of D).
+
+        Args:
+            dataset: The dataset.
+            indices: The samples to score.
+
+        Returns:
+            The weighted mean per-sample loss (``nan`` for no samples).
+        """
+        policy = self._policy()
+        if indices is None:
+            indices = np.arange(len(dataset))
+        if len(indices) == 0:
+            return float("nan")
+        total, weight = 0.0, 0.0
+        was_training = policy.training
+        policy.train(False)
+        with torch.no_grad():
+            for start in range(0, len(indices), 4096):
+                batch = self._batch(dataset, indices[start : start + 4096])
+                losses = self.loss_fn(policy, batch)
+                total += float((losses * batch["weights"]).sum())
+                weight += float(batch["weights"].sum())
+        policy.train(was_training)
+        return total / max(weight, 1e-12)
+
+    def _batch(self, dataset: AggregatedDataset, indices: np.ndarray) -> dict[str, Any]:
+        return batch_to_torch(dataset.get(np.sort(indices)), self.device)
+
+    def _policy(self) -> nn.Module:
+        if self.policy is None or self.optimizer is None:
+            raise RuntimeError(
+                f"{type(self).__name__} is not attached to a policy: the trainer calls setup()."
+            )
+        return self.policy
+
+    def _gradient_steps(
+        self,
+        dataset: AggregatedDataset,
+        pool: np.ndarray,
+        n_steps: int,
+        penalty: Callable[[], torch.Tensor] | None = None,
+    ) -> float:
+        """``n_steps`` minibatch steps on samples drawn uniformly from ``pool``.
+
+        Returns:
+            The mean loss over the last tenth of the steps (the end-of-round training loss).
+        """
+        policy = self._policy()
+        assert self.optimizer is not None
+        policy.train(True)
+        tail = max(1, n_steps // 10)
+        recent: list[float] = []
+        for step in range(n_steps):
+            indices = pool[self.rng.integers(0, len(pool), size=min(self.batch_size, len(pool)))]
+            batch = self._batch(dataset, indices)
+            losses = self.loss_fn(policy, batch)
+            weights = batch["weights"]
+            loss = (losses * weights).sum() / weights.sum().clamp_min(1e-12)
+            objective = loss + penalty() if penalty is not None else loss
+            self.optimizer.zero_grad(set_to_none=True)
+            objective.backward()
+            if self.max_grad_norm is not None:
+                nn.utils.clip_grad_norm_(policy.parameters(), self.max_grad_norm)
+            self.optimizer.step()
+            if step >= n_steps - tail:
+                recent.append(float(loss.detach()))
+        policy.train(False)
+        return float(np.mean(recent)) if recent else float("nan")
+
+    def _epochs(self, dataset: AggregatedDataset, pool: np.ndarray, n_epochs: int) -> float:
+        """``n_epochs`` shuffled passes over ``pool``; returns the mean loss of the last pass."""
+        policy = self._policy()
+        assert self.optimizer is not None
+        policy.train(True)
+        last: list[float] = []
+        for _ in range(n_epochs):
+            order = self.rng.permutation(pool)
+            last = []
+            for start in range(0, len(order), self.batch_size):
+                batch = self._batch(dataset, order[start : start + self.batch_size])
+                losses = self.loss_fn(policy, batch)
+                weights = batch["weights"]
+                loss = (losses * weights).sum() / weights.sum().clamp_min(1e-12)
+                self.optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                if self.max_grad_norm is not None:
+                    nn.utils.clip_grad_norm_(policy.parameters(), self.max_grad_norm)
+                self.optimizer.step()
+                last.append(float(loss.detach()))
+        policy.train(False)
+        return float(np.mean(last)) if last else float("nan")
+
+    def state_for_saving(self) -> dict[str, Any]:
+        """The learner's constructor arguments, recorded with a saved model."""
+        return {"class": type(self).__name__, **self.hyperparameters()}
+
+    def hyperparameters(self) -> dict[str, Any]:
+        """The constructor arguments of this learner."""
+        return {"batch_size": self.batch_size, "max_grad_norm": self.max_grad_norm}

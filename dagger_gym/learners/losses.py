@@ -1,0 +1,99 @@
+"""Per-sample imitation losses and the numpy -> torch batch conversion.
+
+The default loss is the negative log-likelihood of the expert's action under the policy's
+action distribution: cross-entropy for discrete actions, Gaussian NLL for continuous ones
+(reference §3.3: supervised learning of the expert's actions). A policy may define its own
+``imitation_loss(obs, actions)`` (the linear policies' hinge, logistic and ridge losses do).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+__all__ = ["batch_to_torch", "cost_sensitive_losses", "imitation_losses"]
+
+
+def batch_to_torch(batch: dict[str, Any], device: torch.device) -> dict[str, Any]:
+    """Convert a dataset batch (numpy) to tensors on ``device``, keeping observation dtypes.
+
+    Observations keep their dtype (uint8 images are normalised by the SB3 policy's own
+    preprocessing), actions become int64 (discrete) or float32.
+    """
+    out: dict[str, Any] = {}
+    obs = batch["obs"]
+    if isinstance(obs, dict):
+        out["obs"] = {key: torch.as_tensor(np.asarray(v), device=device) for key, v in obs.items()}
+    else:
+        out["obs"] = torch.as_tensor(np.asarray(obs), device=device)
+    for key, value in batch.items():
+        if key == "obs":
+            continue
+        array = np.asarray(value)
+        if key == "actions" and np.issubdtype(array.dtype, np.integer):
+            out[key] = torch.as_tensor(array.astype(np.int64), device=device)
+        else:
+            out[key] = torch.as_tensor(array.astype(np.float32, copy=False), device=device)
+    return out
+
+
+def imitation_losses(policy: nn.Module, batch: dict[str, Any]) -> torch.Tensor:
+    """Negative log-likelihood of the expert's actions, one value per sample.
+
+    Args:
+        policy: An SB3 policy (anything with ``get_distribution``) or a module with its own
+            ``imitation_loss(obs, actions)``.
+        batch: Tensors from :func:`batch_to_torch`.
+
+    Returns:
+        A 1-D tensor of per-sample losses.
+    """
+    own = getattr(policy, "imitation_loss", None)
+    if own is not None:
+        return own(batch["obs"], batch["actions"])
+    distribution = policy.get_distribution(batch["obs"])  # type: ignore[operator]
+    actions = batch["actions"]
+    if not torch.is_floating_point(actions) and _needs_float(distribution):
+        actions = actions.float()
+    log_prob = distribution.log_prob(actions)
+    if log_prob.dim() > 1:
+        log_prob = log_prob.sum(dim=tuple(range(1, log_prob.dim())))
+    return -log_prob
+
+
+def _needs_float(distribution: Any) -> bool:
+    return type(distribution).__name__ in {"BernoulliDistribution", "DiagGaussianDistribution"}
+
+
+def cost_sensitive_losses(policy: nn.Module, batch: dict[str, Any]) -> torch.Tensor:
+    """Cost-sensitive classification loss for discrete actions, one value per sample.
+
+    A reduction to weighted classification (the reference's "cost-sensitive classifier",
+    §3.4): each sample pushes the policy toward its cheapest action with the weight
+    ``max(cost) - min(cost)`` (the regret of the worst choice), plus the expected excess cost
+    ``sum_a pi(a|s) (c(a) - min c)``, which is what a cost-sensitive learner must make small.
+    Policies with their own ``cost_sensitive_loss(obs, costs)`` (linear ones) use it.
+
+    Args:
+        policy: An SB3 policy over a discrete action space, or a module with
+            ``cost_sensitive_loss``.
+        batch: Tensors with ``obs`` and ``costs`` (one cost per action).
+
+    Returns:
+        A 1-D tensor of per-sample losses.
+    """
+    own = getattr(policy, "cost_sensitive_loss", None)
+    costs = batch["costs"]
+    if own is not None:
+        return own(batch["obs"], costs)
+    distribution = policy.get_distribution(batch["obs"])  # type: ignore[operator]
+    logits = distribution.distribution.logits
+    excess = costs - costs.min(dim=1, keepdim=True).values
+    gap = excess.max(dim=1).values
+    cheapest = costs.argmin(dim=1)
+    cross_entropy = nn.functional.cross_entropy(logits, cheapest, reduction="none")
+    expected_excess = (torch.softmax(logits, dim=1) * excess).sum(dim=1)
+    return gap * cross_entropy + expected_excess

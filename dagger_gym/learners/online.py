@@ -1,0 +1,205 @@
+"""Gradient-based no-regret learners: FTL, warm-started FTL, FTRL, online gradient descent.
+
+Reference §3.1: Follow-the-Leader picks the best policy in hindsight on all losses so far and
+is no-regret for strongly convex losses; Follow-the-Regularized-Leader adds a fixed regulariser
+and is no-regret for convex ones; online gradient descent takes a step on the newest loss only.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from dagger_gym.data import AggregatedDataset
+from dagger_gym.learners.base import OnlineLearner
+
+__all__ = ["FTRL", "FollowTheLeader", "OnlineGradientDescent", "WarmStartFTL"]
+
+
+class WarmStartFTL(OnlineLearner):
+    """Warm-started Follow-the-Leader: the default learner.
+
+    Each round continues training the current policy for a fixed number of gradient steps on
+    minibatches drawn uniformly from all of D. The policy tracks the leader (the minimiser of
+    the aggregate loss) without a refit, so the cost of a round is constant, not growing with
+    |D| as with :class:`FollowTheLeader`.
+
+    Args:
+        gradient_steps: Gradient steps per round.
+        batch_size: Minibatch size.
+        max_grad_norm: Gradient clipping.
+    """
+
+    def __init__(
+        self, gradient_steps: int = 1000, batch_size: int = 64, max_grad_norm: float | None = 10.0
+    ) -> None:
+        super().__init__(batch_size=batch_size, max_grad_norm=max_grad_norm)
+        if gradient_steps < 1:
+            raise ValueError(f"gradient_steps must be a positive integer, got {gradient_steps}.")
+        self.gradient_steps = gradient_steps
+
+    def update(
+        self, dataset: AggregatedDataset, new_indices: np.ndarray, round_number: int
+    ) -> dict[str, float]:
+        """Continue training on all of D for ``gradient_steps`` steps."""
+        pool = np.arange(len(dataset))
+        return {"train_loss": self._gradient_steps(dataset, pool, self.gradient_steps)}
+
+    def hyperparameters(self) -> dict[str, Any]:
+        """The constructor arguments."""
+        return {**super().hyperparameters(), "gradient_steps": self.gradient_steps}
+
+
+class FollowTheLeader(OnlineLearner):
+    """Follow-the-Leader: refit from scratch on all of D every round (Algorithm 4.1 verbatim).
+
+    The policy is re-initialised (fresh random weights and optimizer state) and trained for
+    ``n_epochs`` passes over the aggregated dataset, so a round's cost grows linearly with |D|
+    (and a run's quadratically): the baseline that :class:`WarmStartFTL` improves on.
+
+    Args:
+        n_epochs: Passes over D per round.
+        batch_size: Minibatch size.
+        max_grad_norm: Gradient clipping.
+    """
+
+    def __init__(
+        self, n_epochs: int = 10, batch_size: int = 64, max_grad_norm: float | None = 10.0
+    ) -> None:
+        super().__init__(batch_size=batch_size, max_grad_norm=max_grad_norm)
+        if n_epochs < 1:
+            raise ValueError(f"n_epochs must be a positive integer, got {n_epochs}.")
+        self.n_epochs = n_epochs
+
+    def update(
+        self, dataset: AggregatedDataset, new_indices: np.ndarray, round_number: int
+    ) -> dict[str, float]:
+        """Re-initialise the policy and fit it on all of D."""
+        self._reinitialise()
+        pool = np.arange(len(dataset))
+        return {"train_loss": self._epochs(dataset, pool, self.n_epochs)}
+
+    def _reinitialise(self) -> None:
+        policy = self._policy()
+        assert self.optimizer is not None
+        make_fresh = getattr(policy, "_get_constructor_parameters", None)
+        if make_fresh is not None:
+            fresh = type(policy)(**make_fresh()).to(self.device)
+            policy.load_state_dict(fresh.state_dict())
+        else:
+            for module in policy.modules():
+                reset = getattr(module, "reset_parameters", None)
+                if callable(reset):
+                    reset()
+        self.optimizer.state.clear()
+
+    def hyperparameters(self) -> dict[str, Any]:
+        """The constructor arguments."""
+        return {**super().hyperparameters(), "n_epochs": self.n_epochs}
+
+
+class FTRL(WarmStartFTL):
+    """Follow-the-Regularized-Leader with the regulariser ``reg * ||theta - theta_0||^2``.
+
+    Minimises the mean of the round losses plus ``R(theta) / n_rounds`` — the FTRL objective
+    sum_i L_i(theta) + R(theta)/eta divided by the number of rounds — warm-started like
+    :class:`WarmStartFTL`. ``theta_0`` is the policy when the learner was attached.
+
+    Args:
+        reg: Strength of the quadratic regulariser.
+        gradient_steps: Gradient steps per round.
+        batch_size: Minibatch size.
+        max_grad_norm: Gradient clipping.
+    """
+
+    def __init__(
+        self,
+        reg: float = 1e-2,
+        gradient_steps: int = 1000,
+        batch_size: int = 64,
+        max_grad_norm: float | None = 10.0,
+    ) -> None:
+        super().__init__(gradient_steps, batch_size, max_grad_norm)
+        if reg < 0:
+            raise ValueError(f"reg must be non-negative, got {reg}.")
+        self.reg = reg
+        self._anchor: list[torch.Tensor] = []
+
+    def setup(self, policy: nn.Module, *args: Any, **kwargs: Any) -> None:
+        """Attach, and remember the parameters the regulariser pulls toward."""
+        super().setup(policy, *args, **kwargs)
+        self._anchor = [p.detach().clone() for p in policy.parameters()]
+
+    def update(
+        self, dataset: AggregatedDataset, new_indices: np.ndarray, round_number: int
+    ) -> dict[str, float]:
+        """Warm-started steps on all of D with the regulariser scaled by 1 / round."""
+        policy = self._policy()
+        scale = self.reg / max(round_number, 1)
+
+        def penalty() -> torch.Tensor:
+            return scale * sum(
+                ((p - a) ** 2).sum() for p, a in zip(policy.parameters(), self._anchor, strict=True)
+            )  # type: ignore[return-value]
+
+        pool = np.arange(len(dataset))
+        loss = self._gradient_steps(dataset, pool, self.gradient_steps, penalty)
+        return {"train_loss": loss}
+
+    def hyperparameters(self) -> dict[str, Any]:
+        """The constructor arguments."""
+        return {**super().hyperparameters(), "reg": self.reg}
+
+
+class OnlineGradientDescent(OnlineLearner):
+    """Online gradient descent: train on the new round's data D_i only.
+
+    The step size decays as ``1 / sqrt(round)`` (the classical no-regret schedule for convex
+    losses); old rounds are never revisited, so memory of them lives only in the weights.
+
+    Args:
+        gradient_steps: Gradient steps per round, on D_i.
+        batch_size: Minibatch size.
+        max_grad_norm: Gradient clipping.
+        decay: Whether to scale the learning rate by ``1 / sqrt(round)``.
+    """
+
+    def __init__(
+        self,
+        gradient_steps: int = 500,
+        batch_size: int = 64,
+        max_grad_norm: float | None = 10.0,
+        decay: bool = True,
+    ) -> None:
+        super().__init__(batch_size=batch_size, max_grad_norm=max_grad_norm)
+        if gradient_steps < 1:
+            raise ValueError(f"gradient_steps must be a positive integer, got {gradient_steps}.")
+        self.gradient_steps = gradient_steps
+        self.decay = decay
+
+    def update(
+        self, dataset: AggregatedDataset, new_indices: np.ndarray, round_number: int
+    ) -> dict[str, float]:
+        """Gradient steps on the new round's samples, with the decayed step size."""
+        assert self.optimizer is not None
+        base_rates = [group["lr"] for group in self.optimizer.param_groups]
+        if self.decay:
+            for group, rate in zip(self.optimizer.param_groups, base_rates, strict=True):
+                group["lr"] = rate / np.sqrt(max(round_number, 1))
+        try:
+            loss = self._gradient_steps(dataset, new_indices, self.gradient_steps)
+        finally:
+            for group, rate in zip(self.optimizer.param_groups, base_rates, strict=True):
+                group["lr"] = rate
+        return {"train_loss": loss}
+
+    def hyperparameters(self) -> dict[str, Any]:
+        """The constructor arguments."""
+        return {
+            **super().hyperparameters(),
+            "gradient_steps": self.gradient_steps,
+            "decay": self.decay,
+        }

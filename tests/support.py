@@ -1,0 +1,76 @@
+"""Small envs and wrappers the tests share (on sys.path through pytest's pythonpath)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+
+class RecordActions(gym.Wrapper):
+    """Records every action the env executes (to compare with labels and the learner)."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.executed: list[Any] = []
+
+    def step(self, action: Any):
+        self.executed.append(np.array(action, copy=True))
+        return self.env.step(action)
+
+
+class DictCartPole(gym.ObservationWrapper):
+    """CartPole with a Dict observation: {"cart": (x, x_dot), "pole": (theta, theta_dot)}."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        box = env.observation_space
+        self.observation_space = gym.spaces.Dict(
+            {
+                "cart": gym.spaces.Box(box.low[:2], box.high[:2], dtype=np.float32),
+                "pole": gym.spaces.Box(box.low[2:], box.high[2:], dtype=np.float32),
+            }
+        )
+
+    def observation(self, observation: np.ndarray) -> dict[str, np.ndarray]:
+        return {"cart": observation[:2], "pole": observation[2:]}
+
+
+class DotImageEnv(gym.Env):
+    """A 36x36 grey image with a bright square left or right of centre: act toward it.
+
+    The expert is privileged (``expert_action`` reads the hidden side), the observation is a
+    uint8 image, so the trainer must keep uint8 in the dataset and use CnnPolicy.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, episode_length: int = 10) -> None:
+        self.observation_space = gym.spaces.Box(0, 255, (36, 36, 1), dtype=np.uint8)
+        self.action_space = gym.spaces.Discrete(2)
+        self.episode_length = episode_length
+        self._side = 0
+        self._t = 0
+
+    def _observation(self) -> np.ndarray:
+        image = np.zeros((36, 36, 1), dtype=np.uint8)
+        row = int(self.np_random.integers(4, 28))
+        col = int(self.np_random.integers(2, 12)) + (20 if self._side else 0)
+        image[row : row + 6, col : col + 6] = 255
+        return image
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self._t = 0
+        self._side = int(self.np_random.integers(2))
+        return self._observation(), {}
+
+    def step(self, action: Any):
+        reward = float(int(action) == self._side)
+        self._t += 1
+        self._side = int(self.np_random.integers(2))
+        return self._observation(), reward, False, self._t >= self.episode_length, {}
+
+    def expert_action(self) -> int:
+        return self._side

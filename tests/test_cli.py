@@ -1,0 +1,92 @@
+"""``dagger-gym train | eval | plot | list`` in a subprocess, as a user runs them."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+
+import yaml
+
+
+def _cli(*args: str, timeout: int = 300) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "dagger_gym.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def test_train_writes_the_whole_run_folder_then_eval_and_plot_read_it(tmp_path):
+    result = _cli(
+        "train",
+        "--algo",
+        "dagger",
+        "--env",
+        "CartPole-v1",
+        "--n-timesteps",
+        "300",
+        "--seed",
+        "3",
+        "--log-folder",
+        str(tmp_path),
+        "--hyperparams",
+        "rollout_steps=100",
+        "n_eval_episodes=2",
+        "learner_kwargs={gradient_steps: 20}",
+    )
+    assert result.returncode == 0, result.stderr
+    run = tmp_path / "dagger" / "CartPole-v1_1"
+    for name in (
+        "model.zip",
+        "dataset.npz",
+        "config.yml",
+        "command.txt",
+        "versions.yml",
+        "progress.csv",
+        "learning_curve.png",
+    ):
+        assert (run / name).is_file() and (run / name).stat().st_size > 0, name
+    assert list(run.glob("events.out.tfevents.*"))
+    config = yaml.safe_load((run / "config.yml").read_text())
+    assert config["rollout_steps"] == 100 and config["seed"] == 3 and config["n_timesteps"] == 300
+    assert "--n-timesteps 300" in (run / "command.txt").read_text()
+    assert "stable-baselines3" in yaml.safe_load((run / "versions.yml").read_text())
+    with open(run / "progress.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert [int(float(r["dagger/round"])) for r in rows] == [1, 2, 3]
+    assert (run / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+    result = _cli(
+        "eval", "--algo", "dagger", "--env", "CartPole-v1", "--model", str(run), "--n-episodes", "2"
+    )
+    assert result.returncode == 0, result.stderr
+    assert "mean return" in result.stdout
+
+    second = _cli(
+        "train",
+        "--algo",
+        "bc",
+        "--env",
+        "CartPole-v1",
+        "--n-timesteps",
+        "200",
+        "--log-folder",
+        str(tmp_path),
+        "--hyperparams",
+        "rollout_steps=100",
+        "n_eval_episodes=2",
+        "learner_kwargs={gradient_steps: 20}",
+    )
+    assert second.returncode == 0, second.stderr
+    output = tmp_path / "both.png"
+    result = _cli("plot", str(run), str(tmp_path / "bc" / "CartPole-v1_1"), "--output", str(output))
+    assert result.returncode == 0, result.stderr
+    assert output.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_list_names_algorithms_and_tasks():
+    result = _cli("list")
+    assert result.returncode == 0, result.stderr
+    assert "dagger" in result.stdout and "bc" in result.stdout and "CartPole-v1" in result.stdout

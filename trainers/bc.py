@@ -1,0 +1,72 @@
+"""Behavioural cloning: supervised imitation (reference §3.3; "Sup" in Figures 7, 8, 12)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from dagger_gym.data import AggregatedDataset
+from dagger_gym.trainers.base import ImitationAlgorithm
+
+__all__ = ["BC"]
+
+
+class BC(ImitationAlgorithm):
+    """Supervised learning on the expert's own trajectories (beta = 1 in every round).
+
+    Each round runs the expert, labels what it visits (with its own actions) and refits the
+    learner on all expert data so far: the baseline whose errors compound, up to T^2 epsilon
+    mistakes over T steps (reference §4.1). :meth:`fit` trains from a dataset collected
+    elsewhere (demonstrations), with no env steps at all.
+
+    Args:
+        policy: ``"MlpPolicy"``, ``"CnnPolicy"``, ``"MultiInputPolicy"`` or a policy class.
+        env: An env id, a Gymnasium env or a VecEnv.
+        expert: The expert (default: the one dagger-gym ships for the task).
+        **kwargs: See :class:`~dagger_gym.trainers.base.ImitationAlgorithm`.
+    """
+
+    def __init__(self, policy: Any, env: Any, expert: Any = None, **kwargs: Any) -> None:
+        super().__init__(policy, env, expert, **kwargs)
+
+    def _behaviour_actions(self, obs: Any, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return labels, np.ones(len(labels), dtype=bool)
+
+    def _update_policy(self, new_indices: np.ndarray) -> dict[str, float]:
+        stats = super()._update_policy(new_indices)
+        stats["beta"] = 1.0
+        return stats
+
+    def fit(self, dataset: AggregatedDataset, n_updates: int = 1) -> BC:
+        """Train on a given dataset of (observation, expert action) pairs, with no env steps.
+
+        The dataset becomes this trainer's D; each of the ``n_updates`` counts as a round
+        (one learner update, evaluation, logging and best-policy selection).
+
+        Args:
+            dataset: Demonstrations, in this trainer's observation and action spaces.
+            n_updates: Learner updates (rounds) to run.
+
+        Returns:
+            self.
+        """
+        if len(dataset) == 0:
+            raise ValueError("BC.fit got an empty dataset: collect or load demonstrations first.")
+        if n_updates < 1:
+            raise ValueError(f"n_updates must be at least 1, got {n_updates}.")
+        self.dataset = dataset
+        if not self._custom_logger:
+            from stable_baselines3.common.utils import configure_logger
+
+            self._logger = configure_logger(self.verbose, self.tensorboard_log, "BC", True)
+        for _ in range(n_updates):
+            self._round += 1
+            stats = self._update_policy(np.arange(len(dataset)))
+            stats.update(self._evaluate_round())
+            stats.update({"round": self._round, "expert_labels": len(dataset)})
+            self.round_history.append(stats)
+            self._log_round(stats, 1)
+        if self.return_best and self._best_state is not None:
+            self.policy.load_state_dict(self._best_state)
+        return self

@@ -1,0 +1,6 @@
+"""Gymnasium wrappers of dagger-gym, one job each (``dagger_gym.wrappers``)."""
+
+from dagger_gym.wrappers.clone_state import CloneState
+from dagger_gym.wrappers.query_expert import EXPERT_ACTION_KEY, QueryExpert
+
+__all__ = ["EXPERT_ACTION_KEY", "CloneState", "QueryExpert"]

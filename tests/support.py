@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -74,3 +77,11 @@ class DotImageEnv(gym.Env):
 
     def expert_action(self) -> int:
         return self._side
+
+
+def run_cli(*args: str, timeout: int = 300) -> subprocess.CompletedProcess[str]:
+    """Run the installed ``dagger-gym`` console script outside the source tree, as a user does."""
+    command = Path(sys.executable).with_name("dagger-gym")
+    return subprocess.run(
+        [str(command), *args], capture_output=True, text=True, timeout=timeout, cwd=Path.home()
+    )

@@ -3,23 +3,13 @@
 from __future__ import annotations
 
 import csv
-import subprocess
-import sys
 
 import yaml
-
-
-def _cli(*args: str, timeout: int = 300) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "dagger_gym.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
+from support import run_cli
 
 
 def test_train_writes_the_whole_run_folder_then_eval_and_plot_read_it(tmp_path):
-    result = _cli(
+    result = run_cli(
         "train",
         "--algo",
         "dagger",
@@ -58,13 +48,13 @@ def test_train_writes_the_whole_run_folder_then_eval_and_plot_read_it(tmp_path):
     assert [int(float(r["dagger/round"])) for r in rows] == [1, 2, 3]
     assert (run / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
-    result = _cli(
+    result = run_cli(
         "eval", "--algo", "dagger", "--env", "CartPole-v1", "--model", str(run), "--n-episodes", "2"
     )
     assert result.returncode == 0, result.stderr
     assert "mean return" in result.stdout
 
-    second = _cli(
+    second = run_cli(
         "train",
         "--algo",
         "bc",
@@ -81,12 +71,14 @@ def test_train_writes_the_whole_run_folder_then_eval_and_plot_read_it(tmp_path):
     )
     assert second.returncode == 0, second.stderr
     output = tmp_path / "both.png"
-    result = _cli("plot", str(run), str(tmp_path / "bc" / "CartPole-v1_1"), "--output", str(output))
+    result = run_cli(
+        "plot", str(run), str(tmp_path / "bc" / "CartPole-v1_1"), "--output", str(output)
+    )
     assert result.returncode == 0, result.stderr
     assert output.read_bytes()[:4] == b"\x89PNG"
 
 
 def test_list_names_algorithms_and_tasks():
-    result = _cli("list")
+    result = run_cli("list")
     assert result.returncode == 0, result.stderr
     assert "dagger" in result.stdout and "bc" in result.stdout and "CartPole-v1" in result.stdout

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import gymnasium as gym
 import numpy as np
 import pytest
+from support import run_cli
 
 from dagger_gym.experts import CallableExpert, ExpertError, expert_for
 from dagger_gym.trainers import DAgger, make_beta_schedule
@@ -84,20 +82,16 @@ def test_no_shipped_expert_names_the_closest_task():
         expert_for("CartPol-v1")
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "dagger_gym.cli", *args], capture_output=True, text=True, timeout=120
-    )
-
-
 def test_cli_unknown_algorithm_and_env_name_the_closest(tmp_path):
-    result = _cli("train", "--algo", "dager", "--env", "CartPole-v1", "--log-folder", str(tmp_path))
+    result = run_cli(
+        "train", "--algo", "dager", "--env", "CartPole-v1", "--log-folder", str(tmp_path)
+    )
     assert result.returncode != 0 and "Did you mean 'dagger'" in result.stderr
-    result = _cli(
+    result = run_cli(
         "train", "--algo", "dagger", "--env", "CartPole-v2", "--log-folder", str(tmp_path)
     )
     assert result.returncode != 0 and "Did you mean 'CartPole-v1'" in result.stderr
-    result = _cli(
+    result = run_cli(
         "train",
         "--algo",
         "dagger",

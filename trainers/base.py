@@ -44,9 +44,10 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecEnvWrapper
 from dagger_gym.data import AggregatedDataset
 from dagger_gym.experts import Expert, as_expert, check_action_space, expert_for
 from dagger_gym.learners import OnlineLearner, make_learner
+from dagger_gym.policies import LinearPolicy
 from dagger_gym.wrappers import EXPERT_ACTION_KEY, QueryExpert
 
-__all__ = ["ImitationAlgorithm"]
+__all__ = ["ImitationAlgorithm", "select_rows"]
 
 SelfImitation = TypeVar("SelfImitation", bound="ImitationAlgorithm")
 
@@ -56,6 +57,13 @@ _SUPPORTED_ACTION_SPACES = (
     gym.spaces.MultiDiscrete,
     gym.spaces.MultiBinary,
 )
+
+
+def select_rows(obs: Any, mask: np.ndarray) -> Any:
+    """The rows of a (possibly Dict) observation batch where ``mask`` holds."""
+    if isinstance(obs, dict):
+        return {key: value[mask] for key, value in obs.items()}
+    return obs[mask]
 
 
 class ImitationAlgorithm(BaseAlgorithm):
@@ -102,6 +110,7 @@ class ImitationAlgorithm(BaseAlgorithm):
         "MlpPolicy": ActorCriticPolicy,
         "CnnPolicy": ActorCriticCnnPolicy,
         "MultiInputPolicy": MultiInputActorCriticPolicy,
+        "LinearPolicy": LinearPolicy,
     }
     log_prefix: ClassVar[str] = "dagger"
     """Namespace of the round metrics in the logger (``dagger/round``, ...)."""
@@ -185,7 +194,10 @@ class ImitationAlgorithm(BaseAlgorithm):
             expert_obj = self._resolve_expert_for_id(env, expert)
             self.expert = expert_obj
             return make_vec_env(
-                env, n_envs=n_envs, wrapper_class=QueryExpert, wrapper_kwargs={"expert": expert_obj}
+                env,
+                n_envs=n_envs,
+                wrapper_class=self._wrap_single_env,
+                wrapper_kwargs={"expert": expert_obj},
             )
         if isinstance(env, gym.Env):
             from stable_baselines3.common.env_util import is_wrapped
@@ -196,8 +208,12 @@ class ImitationAlgorithm(BaseAlgorithm):
             self.expert = expert_obj
             if not is_wrapped(env, Monitor):
                 env = Monitor(env)
-            return DummyVecEnv([lambda: QueryExpert(env, expert_obj)])
+            return DummyVecEnv([lambda: self._wrap_single_env(env, expert_obj)])
         return env
+
+    def _wrap_single_env(self, env: gym.Env[Any, Any], expert: Expert) -> gym.Env[Any, Any]:
+        """Wrap one env of the training VecEnv; rollout-based trainers add state cloning."""
+        return QueryExpert(env, expert)
 
     @staticmethod
     def _resolve_expert_for_id(env_id: str, expert: Any) -> Expert:
@@ -242,7 +258,20 @@ class ImitationAlgorithm(BaseAlgorithm):
 
     def _setup_learner(self) -> None:
         self.learner = make_learner(copy.deepcopy(self._learner_arg), **self.learner_kwargs)
-        self.learner.setup(self.policy, self.policy.optimizer, self.device, seed=self.seed)
+        self._attach_learner(self.policy, self.policy.optimizer)
+
+    def _attach_learner(self, policy: torch.nn.Module, optimizer: torch.optim.Optimizer) -> None:
+        """Point the learner at the policy (or component) it trains next."""
+        assert self.learner is not None
+        self.learner.setup(policy, optimizer, self.device, seed=self.seed, loss_fn=self._loss_fn())
+
+    def _loss_fn(self) -> Any:
+        """The per-sample loss the learner minimises (None: the learner's default, NLL)."""
+        return None
+
+    def _optimizers(self) -> list[torch.optim.Optimizer]:
+        """Optimizers whose learning rate follows ``learning_rate`` (SB3's schedule)."""
+        return [self.policy.optimizer]
 
     def _make_dataset(self) -> AggregatedDataset:
         return AggregatedDataset(self.observation_space, self.action_space)
@@ -308,18 +337,29 @@ class ImitationAlgorithm(BaseAlgorithm):
             self._start_labels()
         callback.on_training_start(locals(), globals())
         keep_going = True
-        while keep_going and self.num_timesteps < total_timesteps:
+        while keep_going and self.num_timesteps < total_timesteps and not self._finished():
             keep_going = self._run_round(callback, total_timesteps, log_interval)
         callback.on_training_end()
         if self.return_best and self._best_state is not None:
-            self.policy.load_state_dict(self._best_state)
+            self._restore_policy(self._best_state)
         return self
+
+    def _finished(self) -> bool:
+        """Whether the algorithm has no round left to run (forward training's last step)."""
+        return False
+
+    def _snapshot_policy(self) -> Any:
+        """A copy of the current policy, to restore if it turns out the best round's."""
+        return copy.deepcopy(self.policy.state_dict())
+
+    def _restore_policy(self, snapshot: Any) -> None:
+        self.policy.load_state_dict(snapshot)
 
     def _run_round(self, callback: BaseCallback, total_timesteps: int, log_interval: int) -> bool:
         assert self.dataset is not None and self.learner is not None
         self._round += 1
         self._update_current_progress_remaining(self.num_timesteps, total_timesteps)
-        self._update_learning_rate(self.policy.optimizer)
+        self._update_learning_rate(self._optimizers())
         start = len(self.dataset)
         steps = min(self.rollout_steps, total_timesteps - self.num_timesteps)
         tic = time.perf_counter()
@@ -351,20 +391,18 @@ class ImitationAlgorithm(BaseAlgorithm):
         return True
 
     def _collect_round(self, callback: BaseCallback, n_steps: int) -> bool:
-        """Collect ``n_steps`` env steps (rounded up to whole vectorised steps) into D."""
+        """Collect a round of ``n_steps`` (whole vectorised steps; see :meth:`_round_progress`)."""
         assert self.env is not None and self.dataset is not None
         n_envs = self.env.num_envs
         callback.on_rollout_start()
-        for _ in range(-(-n_steps // n_envs)):
+        start, taken = len(self.dataset), 0
+        while self._round_progress(start, taken) < n_steps:
+            if taken and self.num_timesteps >= self._total_timesteps:
+                break  # the step budget ran out before the round filled (forward training)
+            taken += n_envs
             obs, labels = self._last_obs, self._labels
             actions, from_expert = self._behaviour_actions(obs, labels)
-            self.dataset.extend(
-                obs,
-                labels,
-                round_number=self._round,
-                episodes=self._episode_ids,
-                steps=self._episode_steps,
-            )
+            self._record(obs, labels)
             new_obs, rewards, dones, infos = self.env.step(actions)
             self.num_timesteps += n_envs
             self._steps_collected += n_envs
@@ -374,12 +412,31 @@ class ImitationAlgorithm(BaseAlgorithm):
             self._advance_episodes(dones)
             self._last_obs = new_obs  # type: ignore[assignment]
             self._last_episode_starts = dones
+            self._after_step()
             callback.update_locals(locals())
             if not callback.on_step():
                 callback.on_rollout_end()
                 return False
         callback.on_rollout_end()
         return True
+
+    def _round_progress(self, start: int, steps_taken: int) -> int:
+        """How much of the round is collected: env steps (forward training counts labels)."""
+        return steps_taken
+
+    def _after_step(self) -> None:
+        """Called after every vectorised step (forward training cuts episodes here)."""
+
+    def _record(self, obs: Any, labels: np.ndarray) -> None:
+        """Add this step's (observation, label) pairs to D (trainers may keep some, add costs)."""
+        assert self.dataset is not None
+        self.dataset.extend(
+            obs,
+            labels,
+            round_number=self._round,
+            episodes=self._episode_ids,
+            steps=self._episode_steps,
+        )
 
     def _behaviour_actions(self, obs: Any, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Who acts during collection: returns the actions and a mask of expert actions.
@@ -552,7 +609,7 @@ class ImitationAlgorithm(BaseAlgorithm):
         if mean_reward > self.best_mean_reward or self._best_state is None:
             self.best_mean_reward = mean_reward
             self.best_round = self._round
-            self._best_state = copy.deepcopy(self.policy.state_dict())
+            self._best_state = self._snapshot_policy()
         return stats
 
     def _eval_seed(self) -> int:

@@ -6,6 +6,8 @@ import difflib
 from typing import Any
 
 from dagger_gym.learners.base import LossFunction, OnlineLearner
+from dagger_gym.learners.convex import ConvexFTL
+from dagger_gym.learners.hedge import Hedge
 from dagger_gym.learners.losses import batch_to_torch, cost_sensitive_losses, imitation_losses
 from dagger_gym.learners.online import FTRL, FollowTheLeader, OnlineGradientDescent, WarmStartFTL
 
@@ -14,6 +16,8 @@ LEARNERS: dict[str, type[OnlineLearner]] = {
     "ftl": FollowTheLeader,
     "ftrl": FTRL,
     "ogd": OnlineGradientDescent,
+    "convex_ftl": ConvexFTL,
+    "hedge": Hedge,
 }
 """Learner names usable as ``learner="..."`` in trainers and zoo files."""
 
@@ -46,7 +50,9 @@ def make_learner(learner: OnlineLearner | str | None, **kwargs: Any) -> OnlineLe
 __all__ = [
     "FTRL",
     "LEARNERS",
+    "ConvexFTL",
     "FollowTheLeader",
+    "Hedge",
     "LossFunction",
     "OnlineGradientDescent",
     "OnlineLearner",

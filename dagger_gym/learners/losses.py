@@ -75,7 +75,9 @@ def cost_sensitive_losses(policy: nn.Module, batch: dict[str, Any]) -> torch.Ten
     §3.4): each sample pushes the policy toward its cheapest action with the weight
     ``max(cost) - min(cost)`` (the regret of the worst choice), plus the expected excess cost
     ``sum_a pi(a|s) (c(a) - min c)``, which is what a cost-sensitive learner must make small.
-    Policies with their own ``cost_sensitive_loss(obs, costs)`` (linear ones) use it.
+    Both are divided by the batch's mean weight, so the loss does not depend on the scale of
+    the costs (returns of hundreds or Hamming losses of one). Policies with their own
+    ``cost_sensitive_loss(obs, costs)`` (linear ones) use it.
 
     Args:
         policy: An SB3 policy over a discrete action space, or a module with
@@ -96,4 +98,5 @@ def cost_sensitive_losses(policy: nn.Module, batch: dict[str, Any]) -> torch.Ten
     cheapest = costs.argmin(dim=1)
     cross_entropy = nn.functional.cross_entropy(logits, cheapest, reduction="none")
     expected_excess = (torch.softmax(logits, dim=1) * excess).sum(dim=1)
-    return gap * cross_entropy + expected_excess
+    scale = gap.mean().clamp_min(1e-8)
+    return (gap * cross_entropy + expected_excess) / scale

@@ -1,1 +1,7 @@
-"""Policies beyond SB3's: linear policies and mixtures (reference §4.1, §3.4)."""
+"""Policies beyond SB3's: mixtures (SMILe, SEARN), non-stationary (forward training), linear."""
+
+from dagger_gym.policies.linear import BOX_LOSSES, DISCRETE_LOSSES, LinearPolicy
+from dagger_gym.policies.mixture import MixturePolicy
+from dagger_gym.policies.nonstationary import NonStationaryPolicy
+
+__all__ = ["BOX_LOSSES", "DISCRETE_LOSSES", "LinearPolicy", "MixturePolicy", "NonStationaryPolicy"]

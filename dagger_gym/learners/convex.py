@@ -1,0 +1,172 @@
+"""Exact Follow-the-Leader for convex policies (reference §3.1, §4.1).
+
+With a loss strongly convex in the policy's parameters (a
+:class:`~dagger_gym.policies.LinearPolicy`), the leader ``argmin_pi sum_i L_i(pi)`` over all
+the rounds so far is unique, and Follow-the-Leader is no-regret at rate ``O(log N / N)``
+(reference §3.1), which is what Theorems 4.1-4.3 need of DAgger's learner. :class:`ConvexFTL`
+computes that leader each round to (near) convergence with full-batch L-BFGS, instead of
+tracking it with minibatch steps as :class:`~dagger_gym.learners.WarmStartFTL` does.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from dagger_gym.data import AggregatedDataset
+from dagger_gym.learners.base import OnlineLearner
+from dagger_gym.learners.losses import batch_to_torch
+
+__all__ = ["ConvexFTL"]
+
+
+class ConvexFTL(OnlineLearner):
+    """Follow-the-Leader solved exactly: full-batch L-BFGS on the weighted mean loss over D.
+
+    Each round minimises ``sum_j w_j loss_j(theta) / sum_j w_j`` over every sample of the
+    aggregated dataset D with ``torch.optim.LBFGS`` (strong-Wolfe line search), warm-started
+    from the current parameters. For a strongly convex objective the minimiser is unique, so
+    the warm start changes only how fast it is reached, not the policy chosen (Algorithm 4.1's
+    "train classifier on D" exactly). The full-batch loss and gradient are accumulated over
+    chunks of ``chunk_size`` samples inside the L-BFGS closure, so memory stays bounded by one
+    chunk's activations however large D grows.
+
+    The optimizer given to :meth:`setup` is ignored: a fresh L-BFGS over
+    ``policy.parameters()`` is made every round (L-BFGS's curvature pairs describe the previous
+    round's objective). The learner works with any ``loss_fn``: the default imitation loss or,
+    for the cost-sensitive reductions, :func:`~dagger_gym.learners.cost_sensitive_losses`. On
+    non-convex policies (an MLP) it still runs, but finds a local minimum, not the leader.
+
+    A hinge loss is not differentiable at its kinks; L-BFGS still decreases it reliably in
+    practice, though it may stop on ``tolerance_change`` before the exact minimiser.
+
+    Args:
+        max_iter: L-BFGS iterations per round.
+        tolerance_grad: Stop when the largest gradient component falls below this.
+        tolerance_change: Stop when the objective or the step changes by less than this.
+        history_size: L-BFGS memory (curvature pairs kept).
+        chunk_size: Samples per chunk of the full-batch evaluation.
+    """
+
+    def __init__(
+        self,
+        max_iter: int = 100,
+        tolerance_grad: float = 1e-7,
+        tolerance_change: float = 1e-9,
+        history_size: int = 20,
+        chunk_size: int = 8192,
+    ) -> None:
+        super().__init__(batch_size=chunk_size, max_grad_norm=None)
+        for name, value in (
+            ("max_iter", max_iter),
+            ("history_size", history_size),
+            ("chunk_size", chunk_size),
+        ):
+            if value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value}.")
+        if tolerance_grad < 0 or tolerance_change < 0:
+            raise ValueError(
+                f"The tolerances must be non-negative, got tolerance_grad={tolerance_grad} and "
+                f"tolerance_change={tolerance_change}."
+            )
+        self.max_iter = int(max_iter)
+        self.tolerance_grad = float(tolerance_grad)
+        self.tolerance_change = float(tolerance_change)
+        self.history_size = int(history_size)
+        self.chunk_size = int(chunk_size)
+
+    def setup(
+        self,
+        policy: nn.Module,
+        optimizer: torch.optim.Optimizer | None = None,
+        device: torch.device | str = "cpu",
+        seed: int | None = None,
+        loss_fn: Any = None,
+    ) -> None:
+        """Attach to the policy; ``optimizer`` is accepted for the interface and ignored."""
+        super().setup(policy, optimizer, device, seed, loss_fn)  # type: ignore[arg-type]
+
+    def _policy(self) -> nn.Module:
+        if self.policy is None:
+            raise RuntimeError("ConvexFTL is not attached to a policy: the trainer calls setup().")
+        return self.policy
+
+    def update(
+        self, dataset: AggregatedDataset, new_indices: np.ndarray, round_number: int
+    ) -> dict[str, float]:
+        """Refit the policy to the minimiser of the weighted mean loss over all of D.
+
+        Returns:
+            ``train_loss`` (the objective at the new parameters), ``lbfgs_iterations`` and
+            ``grad_max`` (the largest gradient component there: near 0 at convergence for
+            smooth losses).
+
+        Raises:
+            RuntimeError: If the learner was not attached, or D has no positive weight.
+        """
+        policy = self._policy()
+        params = [p for p in policy.parameters() if p.requires_grad]
+        total_weight = float(np.sum(dataset.weights, dtype=np.float64))
+        if len(dataset) == 0 or not total_weight > 0:
+            raise RuntimeError(
+                "ConvexFTL has nothing to fit: the aggregated dataset is empty or its weights sum "
+                "to zero. Collect at least one round with positive weights first."
+            )
+        optimizer = torch.optim.LBFGS(
+            params,
+            lr=1.0,
+            max_iter=self.max_iter,
+            tolerance_grad=self.tolerance_grad,
+            tolerance_change=self.tolerance_change,
+            history_size=self.history_size,
+            line_search_fn="strong_wolfe",
+        )
+
+        def closure() -> torch.Tensor:
+            optimizer.zero_grad(set_to_none=False)
+            return self._objective(dataset, total_weight, backward=True)
+
+        policy.train(True)
+        try:
+            optimizer.step(closure)
+            final = closure()
+        finally:
+            policy.train(False)
+        grads = [p.grad.abs().max() for p in params if p.grad is not None]
+        state = optimizer.state[params[0]] if params else {}
+        for p in params:
+            p.grad = None
+        return {
+            "train_loss": float(final),
+            "lbfgs_iterations": float(state.get("n_iter", 0)),
+            "grad_max": float(torch.stack(grads).max()) if grads else 0.0,
+        }
+
+    def _objective(
+        self, dataset: AggregatedDataset, total_weight: float, backward: bool
+    ) -> torch.Tensor:
+        """Weighted mean loss over D, accumulating gradients chunk by chunk when ``backward``."""
+        policy = self._policy()
+        total = torch.zeros((), device=self.device)
+        for start in range(0, len(dataset), self.chunk_size):
+            batch = batch_to_torch(dataset.get(slice(start, start + self.chunk_size)), self.device)
+            with torch.set_grad_enabled(backward):
+                losses = self.loss_fn(policy, batch)
+                loss = (losses * batch["weights"]).sum() / total_weight
+            if backward:
+                loss.backward()
+            total = total + loss.detach()
+        return total
+
+    def hyperparameters(self) -> dict[str, Any]:
+        """The constructor arguments (batch size and clipping do not apply to L-BFGS)."""
+        return {
+            "max_iter": self.max_iter,
+            "tolerance_grad": self.tolerance_grad,
+            "tolerance_change": self.tolerance_change,
+            "history_size": self.history_size,
+            "chunk_size": self.chunk_size,
+        }

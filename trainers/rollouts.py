@@ -1,0 +1,154 @@
+"""Cost-to-go estimates by rollouts from cloned states (SEARN §3.4; AggreVaTe).
+
+At a visited state s, the cost-to-go of action a under a continuation policy pi is
+Q_pi(s, a) = c(s, a) + E[sum of later costs following pi]. It is estimated by restoring s in one
+copy of the env per action, taking a in each, and then letting pi act in all copies at once (one
+batched prediction per step) until every copy's episode ends or ``horizon`` steps have passed.
+A step's cost is ``info["cost"]`` when the env reports one, and minus its reward otherwise.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from dagger_gym.data import AggregatedDataset
+from dagger_gym.experts import Expert
+from dagger_gym.learners import cost_sensitive_losses
+from dagger_gym.wrappers import EXPERT_ACTION_KEY, CloneState, QueryExpert
+
+__all__ = ["ClonedRollouts", "Continuation", "CostToGo"]
+
+Continuation = Callable[[Any, np.ndarray], np.ndarray]
+"""Maps (observations, expert labels) of the rollout copies to their next actions."""
+
+
+class CostToGo:
+    """Estimate Q(s, a) for every action of a ``Discrete`` space by parallel rollouts.
+
+    Args:
+        make_env: Builds one env like a training env (same wrappers, so that a snapshot of a
+            training env restores into it, and with :class:`~dagger_gym.wrappers.QueryExpert`
+            so that continuations can follow the expert).
+        n_actions: Size of the discrete action space (one env copy per action).
+        horizon: Rollout length after the first action (``None``: to the episode's end).
+    """
+
+    def __init__(
+        self, make_env: Callable[[], gym.Env[Any, Any]], n_actions: int, horizon: int | None = None
+    ) -> None:
+        if horizon is not None and horizon < 1:
+            raise ValueError(f"rollout_horizon must be a positive integer or None, got {horizon}.")
+        self.envs = DummyVecEnv([make_env for _ in range(n_actions)])
+        self.envs.reset()  # the checkers and OrderEnforcing want a reset before any step
+        self.n_actions = n_actions
+        self.horizon = horizon
+        self.rollout_steps = 0
+        """Env steps spent on rollouts so far (all copies)."""
+
+    def estimate(self, state: Any, continuation: Continuation) -> np.ndarray:
+        """Costs-to-go of every action at the snapshotted ``state``.
+
+        Args:
+            state: A snapshot from ``get_state()`` of a training env.
+            continuation: The policy that acts after the first action.
+
+        Returns:
+            ``(n_actions,)`` float32 costs.
+        """
+        for index in range(self.n_actions):
+            self.envs.env_method("set_state", state, indices=[index])
+        actions = np.arange(self.n_actions)
+        costs = np.zeros(self.n_actions, dtype=np.float64)
+        alive = np.ones(self.n_actions, dtype=bool)
+        steps = 0
+        while True:
+            obs, rewards, dones, infos = self.envs.step(actions)
+            self.rollout_steps += int(alive.sum())
+            step_costs = np.array(
+                [info.get("cost", -reward) for info, reward in zip(infos, rewards, strict=True)]
+            )
+            costs += np.where(alive, step_costs, 0.0)
+            alive &= ~dones
+            steps += 1
+            if not alive.any() or (self.horizon is not None and steps > self.horizon):
+                return costs.astype(np.float32)
+            labels = np.stack([np.asarray(info[EXPERT_ACTION_KEY]) for info in infos])
+            actions = continuation(obs, labels)
+
+    def close(self) -> None:
+        """Close the rollout envs."""
+        self.envs.close()
+
+
+class ClonedRollouts:
+    """Mixin of the trainers that learn from costs-to-go (SEARN, AggreVaTe).
+
+    Their training envs are wrapped in :class:`~dagger_gym.wrappers.CloneState`, their dataset
+    holds one cost per action, their learner minimises a cost-sensitive loss, and
+    :meth:`_rollout_costs` estimates the costs with :class:`CostToGo` in copies of the task.
+    The trainer sets ``rollout_horizon`` and ``tie_break`` (a cost added to every action but
+    the expert's, so that ties go the expert's way) and provides the ``ImitationAlgorithm``
+    attributes.
+    """
+
+    rollout_horizon: int | None
+    tie_break: float
+    _cost_to_go: CostToGo | None = None
+
+    def _check_discrete(self) -> None:
+        space = self.action_space  # type: ignore[attr-defined]
+        if not isinstance(space, gym.spaces.Discrete):
+            raise TypeError(
+                f"{type(self).__name__} needs a Discrete action space (it scores every action), "
+                f"got {space}. Use DAgger or SMILe for continuous actions, or discretise the "
+                "actions with a wrapper."
+            )
+
+    def _wrap_single_env(self, env: gym.Env[Any, Any], expert: Expert) -> gym.Env[Any, Any]:
+        return CloneState(QueryExpert(env, expert))
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_cost_to_go"]  # type: ignore[misc]
+
+    def _make_dataset(self) -> AggregatedDataset:
+        space = self.action_space  # type: ignore[attr-defined]
+        return AggregatedDataset(self.observation_space, space, n_costs=int(space.n))  # type: ignore[attr-defined]
+
+    def _loss_fn(self) -> Any:
+        return cost_sensitive_losses
+
+    def _rollout_costs(self, env_indices: np.ndarray, continuation: Continuation) -> np.ndarray:
+        """Costs-to-go of every action at the current states of the envs ``env_indices``."""
+        states = self.env.env_method("get_state", indices=[int(i) for i in env_indices])  # type: ignore[attr-defined]
+        estimator = self._rollouts()
+        costs = np.stack([estimator.estimate(state, continuation) for state in states])
+        if self.tie_break:
+            # Where actions tie (a strong expert recovers from any one action), the expert's
+            # own choice is as good as any: prefer it, by a margin far below any real gap.
+            labels = self._labels[env_indices]  # type: ignore[attr-defined]
+            costs += self.tie_break * (np.arange(costs.shape[1]) != labels[:, None])
+        return costs
+
+    def _rollouts(self) -> CostToGo:
+        if self._cost_to_go is None:
+            spec = self.env.get_attr("spec", [0])[0]  # type: ignore[attr-defined]
+            if spec is None:
+                raise ValueError(
+                    "Rollouts need copies of the training env, and it has no spec: build it "
+                    "with gymnasium.make (or use SEARN's cost_estimate='expert')."
+                )
+            expert = self._resolve_expert()  # type: ignore[attr-defined]
+
+            def make_env() -> gym.Env[Any, Any]:
+                base = gym.make(spec.id, max_episode_steps=spec.max_episode_steps, **spec.kwargs)
+                return self._wrap_single_env(Monitor(base), expert)
+
+            n_actions = int(self.action_space.n)  # type: ignore[attr-defined]
+            self._cost_to_go = CostToGo(make_env, n_actions, self.rollout_horizon)
+        return self._cost_to_go

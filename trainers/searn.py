@@ -1,0 +1,106 @@
+"""SEARN: search-based structured prediction as a sequence of cost-sensitive classifications.
+
+Reference §3.4 (Daumé III, Langford & Marcu 2009).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+
+from dagger_gym.policies import MixturePolicy
+from dagger_gym.trainers.base import select_rows
+from dagger_gym.trainers.mixture import MixtureTrainer
+from dagger_gym.trainers.rollouts import ClonedRollouts
+
+__all__ = ["SEARN"]
+
+_COST_ESTIMATES = ("rollout", "expert")
+
+
+class SEARN(ClonedRollouts, MixtureTrainer):
+    """SEARN: h_n = (1 - alpha) h_(n-1) + alpha h'_n, h'_n a cost-sensitive classifier.
+
+    h_0 is the expert. Round n runs h_(n-1); at the visited states it estimates the cost-to-go
+    of every action by taking the action and then following h_(n-1) to the episode's end, in
+    copies of the env restored from the visited state (``cost_estimate="rollout"``; the cost is
+    the task's loss: ``info["cost"]`` where the env reports one, minus the reward otherwise).
+    h'_n is trained on those examples alone with a cost-sensitive loss
+    (:func:`~dagger_gym.learners.cost_sensitive_losses`). ``cost_estimate="expert"`` is the
+    cheap variant the literature uses when rollouts are too dear: cost 0 for the expert's
+    action, 1 for the others. ``predict`` is the returned policy: the mixture without h_0.
+
+    Args:
+        policy: The components' policy (``"MlpPolicy"``, ``LinearPolicy``, ...).
+        env: An env id, a Gymnasium env or a VecEnv (envs must support state cloning for
+            rollouts: ids and plain envs are wrapped in :class:`~dagger_gym.wrappers.CloneState`).
+        expert: The expert (default: the one shipped for the task).
+        alpha: The mixing rate (the reference compares 1, 0.8, 0.4 and 0.1).
+        cost_estimate: ``"rollout"`` or ``"expert"``.
+        rollout_fraction: The share of visited states at which costs are estimated by rollouts
+            (the others are not used: SEARN needs a cost vector per example).
+        rollout_horizon: Rollout length after the first action (None: to the episode's end).
+        tie_break: Cost added to every action but the expert's, far below real cost gaps, so
+            that where all actions tie the expert's choice is learned (0 disables it).
+        **kwargs: See :class:`~dagger_gym.trainers.mixture.MixtureTrainer`.
+
+    Raises:
+        TypeError: For an action space that is not ``Discrete``.
+    """
+
+    def __init__(
+        self,
+        policy: Any,
+        env: Any,
+        expert: Any = None,
+        alpha: float = 0.1,
+        cost_estimate: str = "rollout",
+        rollout_fraction: float = 1.0,
+        rollout_horizon: int | None = None,
+        tie_break: float = 1e-3,
+        **kwargs: Any,
+    ) -> None:
+        if cost_estimate not in _COST_ESTIMATES:
+            raise ValueError(
+                f"cost_estimate must be one of {_COST_ESTIMATES}, got {cost_estimate!r}."
+            )
+        if not 0.0 < rollout_fraction <= 1.0:
+            raise ValueError(f"rollout_fraction must lie in (0, 1], got {rollout_fraction}.")
+        self.cost_estimate = cost_estimate
+        self.rollout_fraction = rollout_fraction
+        self.rollout_horizon = rollout_horizon
+        self.tie_break = tie_break
+        super().__init__(policy, env, expert, alpha=alpha, **kwargs)
+        self._check_discrete()
+
+    # ------------------------------------------------------------------ costs
+    def _record(self, obs: Any, labels: np.ndarray) -> None:
+        assert self.dataset is not None
+        n_actions = int(self.action_space.n)  # type: ignore[attr-defined]
+        if self.cost_estimate == "expert":
+            mask = np.ones(len(labels), dtype=bool)
+            costs = 1.0 - np.eye(n_actions, dtype=np.float32)[labels]
+        else:
+            mask = self._rng.random(len(labels)) < self.rollout_fraction
+            if not mask.any():
+                return
+            costs = self._rollout_costs(np.flatnonzero(mask), self._continuation)
+        self.dataset.extend(
+            select_rows(obs, mask),
+            labels[mask],
+            round_number=self._round,
+            episodes=self._episode_ids[mask],
+            steps=self._episode_steps[mask],
+            costs=costs,
+        )
+
+    def _continuation(self, obs: Any, labels: np.ndarray) -> np.ndarray:
+        """h_(n-1), the mixture with the expert, acting in the rollout copies."""
+        return self._behaviour_actions(obs, labels)[0]
+
+    # ------------------------------------------------------------------ the mixture update
+    def _mix_in(self, component: torch.nn.Module) -> None:
+        mixture: MixturePolicy = self.policy  # type: ignore[assignment]
+        mixture.mix_in(component, self.alpha, copy_policy=False)  # type: ignore[arg-type]

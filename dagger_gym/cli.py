@@ -53,15 +53,13 @@ def _check_env_id(env_id: str) -> None:
         raise SystemExit(f"error: unknown env id {env_id!r}.{hint} ({error})") from None
 
 
-def _run_dir(log_folder: Path, algo: str, env_id: str) -> Path:
+def _run_dir(log_folder: Path, algo: str, env_id: str, variant: str | None = None) -> Path:
     base = log_folder / algo
-    stem = env_id.replace("/", "-").replace(":", "-")
+    stem = env_id.replace("/", "-").replace(":", "-") + (f"@{variant}" if variant else "")
     index = 1
     while (base / f"{stem}_{index}").exists():
         index += 1
-    run_dir = base / f"{stem}_{index}"
-    run_dir.mkdir(parents=True)
-    return run_dir
+    return base / f"{stem}_{index}"
 
 
 def _versions() -> dict[str, str]:
@@ -74,21 +72,66 @@ def _versions() -> dict[str, str]:
     return versions
 
 
-def _make_training_env(env_id: str, n_envs: int, env_kwargs: dict[str, Any]) -> Any:
+def _make_training_env(trainer: Any, env_id: str, n_envs: int, env_kwargs: dict[str, Any]) -> Any:
     from stable_baselines3.common.env_util import make_vec_env
 
     from dagger_gym.experts import expert_for
-    from dagger_gym.wrappers import QueryExpert
 
-    expert = expert_for(env_id)
+    expert = expert_for(env_id, **env_kwargs)
     env = make_vec_env(
         env_id,
         n_envs=n_envs,
         env_kwargs=env_kwargs,
-        wrapper_class=QueryExpert,
+        wrapper_class=trainer.wrap_training_env,
         wrapper_kwargs={"expert": expert},
     )
     return env, expert
+
+
+def make_run(
+    algo: str,
+    env_id: str,
+    variant: str | None = None,
+    overrides: dict[str, Any] | None = None,
+    seed: int = 0,
+    verbose: int = 0,
+    conf_file: str | None = None,
+    **trainer_kwargs: Any,
+) -> tuple[Any, int, dict[str, Any]]:
+    """Build a trainer from the zoo, as ``dagger-gym train`` does.
+
+    Args:
+        algo: Algorithm name.
+        env_id: The task.
+        variant: A zoo variant (``ENV_ID@VARIANT``).
+        overrides: Hyperparameters that win over the zoo's.
+        seed: The seed.
+        verbose: Verbosity of the trainer.
+        conf_file: A YAML file to use instead of the shipped zoo file.
+        **trainer_kwargs: Extra constructor arguments (``checkpoint_dir``, ...).
+
+    Returns:
+        The trainer, the number of timesteps to learn, and the resolved hyperparameters.
+
+    Raises:
+        SystemExit: For an unknown algorithm or env id (naming the closest).
+        dagger_gym.zoo.ZooError: For unknown zoo keys or variants.
+    """
+    from dagger_gym.zoo import load_hyperparams
+
+    trainer = _trainer(algo)
+    _check_env_id(env_id)
+    params = load_hyperparams(algo, env_id, trainer, conf_file, overrides, variant)
+    resolved = dict(params)
+    n_timesteps = int(params.pop("n_timesteps", 10_000))
+    policy = params.pop("policy", "MlpPolicy")
+    env_kwargs = params.pop("env_kwargs", None) or {}
+    n_envs = int(params.pop("n_envs", 1))
+    env, expert = _make_training_env(trainer, env_id, n_envs, env_kwargs)
+    model = trainer(
+        policy, env, expert=expert, seed=seed, verbose=verbose, **params, **trainer_kwargs
+    )
+    return model, n_timesteps, resolved
 
 
 def train(args: argparse.Namespace) -> Path:
@@ -97,47 +140,49 @@ def train(args: argparse.Namespace) -> Path:
     from stable_baselines3.common.logger import configure
 
     from dagger_gym.plotting import plot_runs
-    from dagger_gym.zoo import ZooError, load_hyperparams, parse_overrides
+    from dagger_gym.zoo import ZooError, parse_overrides
 
-    trainer = _trainer(args.algo)
-    _check_env_id(args.env)
-    try:
-        overrides = parse_overrides(args.hyperparams or [])
-        params = load_hyperparams(args.algo, args.env, trainer, args.conf, overrides)
-    except ZooError as error:
-        raise SystemExit(f"error: {error}") from None
     if args.threads:
         torch.set_num_threads(args.threads)
-    resolved = dict(params)
-    zoo_timesteps = params.pop("n_timesteps", 10_000)
-    n_timesteps = int(args.n_timesteps or zoo_timesteps)
-    policy = params.pop("policy", "MlpPolicy")
-    env_kwargs = params.pop("env_kwargs", None) or {}
-    n_envs = int(params.pop("n_envs", 1))
-    run_dir = _run_dir(Path(args.log_folder), args.algo, args.env)
+    overrides = parse_overrides(args.hyperparams or [])
+    if args.n_timesteps:
+        overrides["n_timesteps"] = args.n_timesteps
+    run_dir = _run_dir(Path(args.log_folder), args.algo, args.env, args.variant)
+    try:
+        model, n_timesteps, resolved = make_run(
+            args.algo,
+            args.env,
+            args.variant,
+            overrides,
+            args.seed,
+            args.verbose,
+            args.conf,
+            checkpoint_dir=run_dir,
+        )
+    except ZooError as error:
+        raise SystemExit(f"error: {error}") from None
+    run_dir.mkdir(parents=True)
     resolved.update(
-        {"n_timesteps": n_timesteps, "seed": args.seed, "algo": args.algo, "env": args.env}
+        {"seed": args.seed, "algo": args.algo, "env": args.env, "variant": args.variant}
     )
     (run_dir / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=True))
     (run_dir / "command.txt").write_text(shlex.join(["dagger-gym", *sys.argv[1:]]) + "\n")
     (run_dir / "versions.yml").write_text(yaml.safe_dump(_versions(), sort_keys=True))
-    env, expert = _make_training_env(args.env, n_envs, env_kwargs)
-    model = trainer(
-        policy,
-        env,
-        expert=expert,
-        seed=args.seed,
-        verbose=args.verbose,
-        checkpoint_dir=run_dir,
-        **params,
-    )
     model.set_logger(configure(str(run_dir), ["stdout", "csv", "tensorboard"]))
     model.learn(n_timesteps, progress_bar=args.progress_bar)
     model.save(run_dir / "model.zip")
     model.save_dataset(run_dir / "dataset.npz")
-    plot_runs([run_dir], run_dir / "learning_curve.png", names=[args.algo], title=args.env)
+    metric = (
+        "eval/char_accuracy" if _has_column(run_dir, "eval/char_accuracy") else "eval/mean_reward"
+    )
+    plot_runs([run_dir], run_dir / "learning_curve.png", metric, names=[args.algo], title=args.env)
     print(f"Run written to {run_dir}")
     return run_dir
+
+
+def _has_column(run_dir: Path, column: str) -> bool:
+    with open(run_dir / "progress.csv", encoding="utf-8") as handle:
+        return column in handle.readline().strip().split(",")
 
 
 def evaluate(args: argparse.Namespace) -> tuple[float, float]:
@@ -212,6 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
     train_parser.add_argument("--algo", required=True, help="algorithm (see `dagger-gym list`)")
     train_parser.add_argument("--env", required=True, help="env id, e.g. CartPole-v1")
     train_parser.add_argument("--conf", help="a YAML file to use instead of zoo/<algo>.yml")
+    train_parser.add_argument("--variant", help="a named zoo variant (the key ENV_ID@VARIANT)")
     train_parser.add_argument(
         "--hyperparams", nargs="*", metavar="KEY=VALUE", help="override zoo hyperparameters"
     )

@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import csv
 
+import numpy as np
+import pytest
 import yaml
 from support import run_cli
+
+from dagger_gym.trainers import ALGOS
 
 
 def test_train_writes_the_whole_run_folder_then_eval_and_plot_read_it(tmp_path):
@@ -82,3 +86,21 @@ def test_list_names_algorithms_and_tasks():
     result = run_cli("list")
     assert result.returncode == 0, result.stderr
     assert "dagger" in result.stdout and "bc" in result.stdout and "CartPole-v1" in result.stdout
+
+
+@pytest.mark.parametrize("algo", sorted(ALGOS))
+def test_every_trainer_is_reachable_from_the_cli(tmp_path, algo):
+    from dagger_gym.cli import main
+
+    overrides = ["n_eval_episodes=1", "learner_kwargs={gradient_steps: 5}", "rollout_steps=50"]
+    if algo == "forward":
+        overrides.append("steps_per_policy=250")
+    argv = ["train", "--algo", algo, "--env", "CartPole-v1", "--n-timesteps", "100"]
+    assert (
+        main([*argv, "--log-folder", str(tmp_path), "--verbose", "0", "--hyperparams", *overrides])
+        == 0
+    )
+    run = tmp_path / algo / "CartPole-v1_1"
+    assert (run / "model.zip").exists() and (run / "dataset.npz").exists()
+    loaded = ALGOS[algo].load(run / "model.zip")
+    assert loaded.predict(np.zeros(4, dtype=np.float32))[0] in (0, 1)

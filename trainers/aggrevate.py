@@ -6,7 +6,6 @@ from typing import Any
 
 import numpy as np
 
-from dagger_gym.trainers.base import select_rows
 from dagger_gym.trainers.dagger import DAgger
 from dagger_gym.trainers.rollouts import ClonedRollouts
 
@@ -53,7 +52,6 @@ class AggreVaTe(ClonedRollouts, DAgger):
         self.rollout_horizon = rollout_horizon
         self.tie_break = tie_break
         super().__init__(policy, env, expert, **kwargs)
-        self._check_discrete()
 
     def _record(self, obs: Any, labels: np.ndarray) -> None:
         assert self.dataset is not None
@@ -61,14 +59,7 @@ class AggreVaTe(ClonedRollouts, DAgger):
         if not mask.any():
             return
         costs = self._rollout_costs(np.flatnonzero(mask), self._follow_expert)
-        self.dataset.extend(
-            select_rows(obs, mask),
-            labels[mask],
-            round_number=self._round,
-            episodes=self._episode_ids[mask],
-            steps=self._episode_steps[mask],
-            costs=costs,
-        )
+        self._record_rows(obs, labels, mask, costs)
 
     @staticmethod
     def _follow_expert(obs: Any, labels: np.ndarray) -> np.ndarray:

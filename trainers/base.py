@@ -47,7 +47,7 @@ from dagger_gym.learners import OnlineLearner, make_learner
 from dagger_gym.policies import LinearPolicy
 from dagger_gym.wrappers import EXPERT_ACTION_KEY, QueryExpert
 
-__all__ = ["ImitationAlgorithm", "select_rows"]
+__all__ = ["ImitationAlgorithm", "fit_each_round", "select_rows"]
 
 SelfImitation = TypeVar("SelfImitation", bound="ImitationAlgorithm")
 
@@ -64,6 +64,21 @@ def select_rows(obs: Any, mask: np.ndarray) -> Any:
     if isinstance(obs, dict):
         return {key: value[mask] for key, value in obs.items()}
     return obs[mask]
+
+
+def fit_each_round(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """Defaults of the trainers that fit a fresh policy on each round's data only.
+
+    SMILe, SEARN and forward training train the round's new policy on D_n alone and return
+    their final (mixture or non-stationary) policy: their learner defaults to gradient steps
+    on the new round (``"ogd"`` without step-size decay) and ``return_best`` to False.
+    """
+    kwargs = dict(kwargs)
+    kwargs.setdefault("return_best", False)
+    if kwargs.get("learner") in (None, "ogd"):
+        kwargs["learner"] = "ogd"
+        kwargs["learner_kwargs"] = {"decay": False, **(kwargs.get("learner_kwargs") or {})}
+    return kwargs
 
 
 class ImitationAlgorithm(BaseAlgorithm):
@@ -90,7 +105,11 @@ class ImitationAlgorithm(BaseAlgorithm):
             training task (``eval_env_kwargs`` override its arguments, e.g. held-out folds).
         eval_env_kwargs: Keyword arguments for the default evaluation env.
         n_eval_episodes: Evaluation episodes per round (0 disables evaluation, and then the last
-            policy is returned).
+            policy is returned). ``"all"``: one pass over an evaluation env that walks through a
+            fixed list of episodes (it tells how many with ``episodes_per_pass``, as the
+            handwriting env does for its test words).
+        n_eval_envs: Envs of the default evaluation VecEnv (default: up to 4). Use 1 for an env
+            that walks through a fixed list of episodes (the handwriting test words).
         return_best: Keep the policy of the best evaluated round at the end of ``learn``
             (Algorithm 4.1's "return best pi_hat_i on validation"); False keeps the last.
         deterministic_rollouts: Whether the learner acts with its deterministic action while
@@ -127,7 +146,8 @@ class ImitationAlgorithm(BaseAlgorithm):
         n_envs: int = 1,
         eval_env: GymEnv | str | None = None,
         eval_env_kwargs: dict[str, Any] | None = None,
-        n_eval_episodes: int = 10,
+        n_eval_episodes: int | str = 10,
+        n_eval_envs: int | None = None,
         return_best: bool = True,
         deterministic_rollouts: bool = True,
         checkpoint_dir: str | os.PathLike[str] | None = None,
@@ -145,8 +165,12 @@ class ImitationAlgorithm(BaseAlgorithm):
                 f"rollout_steps (the round size) must be at least 1, got {rollout_steps}: a round "
                 "has to collect data. Use e.g. rollout_steps=1000."
             )
-        if n_eval_episodes < 0:
-            raise ValueError(f"n_eval_episodes must be >= 0, got {n_eval_episodes}.")
+        if n_eval_episodes != "all" and (
+            not isinstance(n_eval_episodes, int | np.integer) or n_eval_episodes < 0
+        ):
+            raise ValueError(
+                f"n_eval_episodes must be a number >= 0 or 'all', got {n_eval_episodes!r}."
+            )
         self.expert = expert
         self.rollout_steps = int(rollout_steps)
         if _init_setup_model:
@@ -168,6 +192,7 @@ class ImitationAlgorithm(BaseAlgorithm):
         self.eval_env_arg = eval_env
         self.eval_env_kwargs = dict(eval_env_kwargs or {})
         self.n_eval_episodes = n_eval_episodes
+        self.n_eval_envs = n_eval_envs
         self.return_best = return_best
         self.deterministic_rollouts = deterministic_rollouts
         self.checkpoint_dir = None if checkpoint_dir is None else str(checkpoint_dir)
@@ -196,7 +221,7 @@ class ImitationAlgorithm(BaseAlgorithm):
             return make_vec_env(
                 env,
                 n_envs=n_envs,
-                wrapper_class=self._wrap_single_env,
+                wrapper_class=self.wrap_training_env,
                 wrapper_kwargs={"expert": expert_obj},
             )
         if isinstance(env, gym.Env):
@@ -208,11 +233,23 @@ class ImitationAlgorithm(BaseAlgorithm):
             self.expert = expert_obj
             if not is_wrapped(env, Monitor):
                 env = Monitor(env)
-            return DummyVecEnv([lambda: self._wrap_single_env(env, expert_obj)])
+            return DummyVecEnv([lambda: self.wrap_training_env(env, expert_obj)])
         return env
 
-    def _wrap_single_env(self, env: gym.Env[Any, Any], expert: Expert) -> gym.Env[Any, Any]:
-        """Wrap one env of the training VecEnv; rollout-based trainers add state cloning."""
+    @classmethod
+    def wrap_training_env(cls, env: gym.Env[Any, Any], expert: Expert) -> gym.Env[Any, Any]:
+        """Wrap one env of a training VecEnv as this trainer needs it.
+
+        Usable as ``make_vec_env(..., wrapper_class=Trainer.wrap_training_env)``: DAgger and
+        BC add :class:`QueryExpert`; rollout-based trainers add state cloning too.
+
+        Args:
+            env: One env.
+            expert: The expert that labels it.
+
+        Returns:
+            The wrapped env.
+        """
         return QueryExpert(env, expert)
 
     @staticmethod
@@ -369,6 +406,8 @@ class ImitationAlgorithm(BaseAlgorithm):
         new_indices = np.arange(start, len(self.dataset))
         if not completed:
             return False
+        if len(new_indices) == 0:
+            return False  # the step budget ran out before this round labelled anything
         tic = time.perf_counter()
         round_stats = self._update_policy(new_indices)
         update_time = time.perf_counter() - tic
@@ -429,13 +468,24 @@ class ImitationAlgorithm(BaseAlgorithm):
 
     def _record(self, obs: Any, labels: np.ndarray) -> None:
         """Add this step's (observation, label) pairs to D (trainers may keep some, add costs)."""
+        self._record_rows(obs, labels, np.ones(len(labels), dtype=bool))
+
+    def _record_rows(
+        self, obs: Any, labels: np.ndarray, mask: np.ndarray, costs: np.ndarray | None = None
+    ) -> None:
+        """Add the envs ``mask`` selects (with their cost vectors, if any) to D."""
         assert self.dataset is not None
+        if mask.all():
+            rows = obs
+        else:
+            rows = select_rows(obs, mask)
         self.dataset.extend(
-            obs,
-            labels,
+            rows,
+            labels[mask],
             round_number=self._round,
-            episodes=self._episode_ids,
-            steps=self._episode_steps,
+            episodes=self._episode_ids[mask],
+            steps=self._episode_steps[mask],
+            costs=costs,
         )
 
     def _behaviour_actions(self, obs: Any, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -566,7 +616,9 @@ class ImitationAlgorithm(BaseAlgorithm):
                 "Cannot build an evaluation env: the training env has no spec. Pass eval_env=... "
                 "or n_eval_episodes=0."
             )
-        n_envs = max(1, min(self.n_eval_episodes, 4))
+        n_envs = self.n_eval_envs or (
+            1 if self.n_eval_episodes == "all" else max(1, min(self.n_eval_episodes, 4))
+        )
         if env_id is not None:
             return make_vec_env(env_id, n_envs=n_envs, env_kwargs=self.eval_env_kwargs)
         kwargs = {**spec.kwargs, **self.eval_env_kwargs}
@@ -589,10 +641,13 @@ class ImitationAlgorithm(BaseAlgorithm):
                     if key != "weight":
                         metrics.setdefault(key, []).append((float(value), weight))
 
+        n_episodes = self.n_eval_episodes
+        if n_episodes == "all":
+            n_episodes = int(sum(eval_env.get_attr("episodes_per_pass")))
         rewards, lengths = evaluate_policy(
             self.policy,
             eval_env,
-            n_eval_episodes=self.n_eval_episodes,
+            n_eval_episodes=n_episodes,
             deterministic=True,
             return_episode_rewards=True,
             callback=gather,

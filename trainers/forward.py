@@ -10,7 +10,7 @@ import numpy as np
 import torch
 
 from dagger_gym.policies import NonStationaryPolicy
-from dagger_gym.trainers.base import ImitationAlgorithm, select_rows
+from dagger_gym.trainers.base import ImitationAlgorithm, fit_each_round
 from dagger_gym.wrappers import EXPERT_ACTION_KEY
 
 __all__ = ["ForwardTraining"]
@@ -63,11 +63,7 @@ class ForwardTraining(ImitationAlgorithm):
         self.horizon = horizon
         self.steps_per_policy = int(steps_per_policy)
         self.warm_start = warm_start
-        kwargs.setdefault("return_best", False)
-        if kwargs.get("learner") in (None, "ogd"):
-            kwargs["learner"] = "ogd"
-            kwargs["learner_kwargs"] = {"decay": False, **(kwargs.get("learner_kwargs") or {})}
-        super().__init__(policy, env, expert, **kwargs)
+        super().__init__(policy, env, expert, **fit_each_round(kwargs))
 
     def _setup_model(self) -> None:
         if not (
@@ -138,15 +134,8 @@ class ForwardTraining(ImitationAlgorithm):
     def _record(self, obs: Any, labels: np.ndarray) -> None:
         assert self.dataset is not None
         mask = self._blocks() == self._block
-        if not mask.any():
-            return
-        self.dataset.extend(
-            select_rows(obs, mask),
-            labels[mask],
-            round_number=self._round,
-            episodes=self._episode_ids[mask],
-            steps=self._episode_steps[mask],
-        )
+        if mask.any():
+            self._record_rows(obs, labels, mask)
 
     def _after_step(self) -> None:
         """Cut the episodes that left the block being trained: nothing after it is needed."""

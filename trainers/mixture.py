@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from dagger_gym.policies import MixturePolicy
-from dagger_gym.trainers.base import ImitationAlgorithm
+from dagger_gym.trainers.base import ImitationAlgorithm, fit_each_round
 
 __all__ = ["MixtureTrainer"]
 
@@ -52,11 +52,7 @@ class MixtureTrainer(ImitationAlgorithm):
             raise ValueError(f"alpha must lie in (0, 1], got {alpha}.")
         self.alpha = float(alpha)
         self.warm_start = warm_start
-        kwargs.setdefault("return_best", False)
-        if kwargs.get("learner") in (None, "ogd"):
-            kwargs["learner"] = "ogd"
-            kwargs["learner_kwargs"] = {"decay": False, **(kwargs.get("learner_kwargs") or {})}
-        super().__init__(policy, env, expert, **kwargs)
+        super().__init__(policy, env, expert, **fit_each_round(kwargs))
 
     # ------------------------------------------------------------------ the mixture policy
     def _setup_model(self) -> None:

@@ -110,13 +110,16 @@ class ClonedRollouts:
                 "actions with a wrapper."
             )
 
-    def _wrap_single_env(self, env: gym.Env[Any, Any], expert: Expert) -> gym.Env[Any, Any]:
+    @classmethod
+    def wrap_training_env(cls, env: gym.Env[Any, Any], expert: Expert) -> gym.Env[Any, Any]:
+        """Label with the expert and make the env cloneable (for the rollouts)."""
         return CloneState(QueryExpert(env, expert))
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_cost_to_go"]  # type: ignore[misc]
 
     def _make_dataset(self) -> AggregatedDataset:
+        self._check_discrete()
         space = self.action_space  # type: ignore[attr-defined]
         return AggregatedDataset(self.observation_space, space, n_costs=int(space.n))  # type: ignore[attr-defined]
 
@@ -147,7 +150,7 @@ class ClonedRollouts:
 
             def make_env() -> gym.Env[Any, Any]:
                 base = gym.make(spec.id, max_episode_steps=spec.max_episode_steps, **spec.kwargs)
-                return self._wrap_single_env(Monitor(base), expert)
+                return self.wrap_training_env(Monitor(base), expert)
 
             n_actions = int(self.action_space.n)  # type: ignore[attr-defined]
             self._cost_to_go = CostToGo(make_env, n_actions, self.rollout_horizon)

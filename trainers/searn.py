@@ -11,7 +11,6 @@ import numpy as np
 import torch
 
 from dagger_gym.policies import MixturePolicy
-from dagger_gym.trainers.base import select_rows
 from dagger_gym.trainers.mixture import MixtureTrainer
 from dagger_gym.trainers.rollouts import ClonedRollouts
 
@@ -73,7 +72,6 @@ class SEARN(ClonedRollouts, MixtureTrainer):
         self.rollout_horizon = rollout_horizon
         self.tie_break = tie_break
         super().__init__(policy, env, expert, alpha=alpha, **kwargs)
-        self._check_discrete()
 
     # ------------------------------------------------------------------ costs
     def _record(self, obs: Any, labels: np.ndarray) -> None:
@@ -87,14 +85,7 @@ class SEARN(ClonedRollouts, MixtureTrainer):
             if not mask.any():
                 return
             costs = self._rollout_costs(np.flatnonzero(mask), self._continuation)
-        self.dataset.extend(
-            select_rows(obs, mask),
-            labels[mask],
-            round_number=self._round,
-            episodes=self._episode_ids[mask],
-            steps=self._episode_steps[mask],
-            costs=costs,
-        )
+        self._record_rows(obs, labels, mask, costs)
 
     def _continuation(self, obs: Any, labels: np.ndarray) -> np.ndarray:
         """h_(n-1), the mixture with the expert, acting in the rollout copies."""

@@ -2,7 +2,9 @@
 
 Each file maps env ids, and the fallback key ``default``, to the trainer's constructor keyword
 arguments plus a few run settings (``policy``, ``n_timesteps``, ``env_kwargs``), as in
-rl-baselines3-zoo. Files are read with ``yaml.safe_load``; nothing in them is executed.
+rl-baselines3-zoo. Several settings of one algorithm on one task are variants, keyed
+``ENV_ID@VARIANT`` (``DaggerGym/Handwriting-v0@mlp``) and chosen with ``--variant``. Files
+are read with ``yaml.safe_load``; nothing in them is executed.
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ def load_hyperparams(
     trainer: type | None = None,
     conf_file: str | Path | None = None,
     overrides: dict[str, Any] | None = None,
+    variant: str | None = None,
 ) -> dict[str, Any]:
     """The resolved hyperparameters of ``algo`` on ``env_id``.
 
@@ -70,6 +73,7 @@ def load_hyperparams(
         trainer: The trainer class whose constructor the keys are checked against.
         conf_file: A YAML file to use instead of the shipped one.
         overrides: Key/value pairs that win over the file.
+        variant: A named variant: the entry ``ENV_ID@VARIANT``.
 
     Returns:
         The hyperparameters (a new dict).
@@ -78,7 +82,19 @@ def load_hyperparams(
         ZooError: For a missing file, an entry that is not a mapping, or unknown keys.
     """
     zoo = read_zoo(algo, conf_file)
-    entry = zoo.get(env_id, zoo.get("default"))
+    if variant is not None:
+        key = f"{env_id}@{variant}"
+        if key not in zoo:
+            known = sorted(k.split("@", 1)[1] for k in zoo if k.startswith(f"{env_id}@"))
+            close = difflib.get_close_matches(variant, known, n=1)
+            hint = f" Did you mean {close[0]!r}?" if close else ""
+            raise ZooError(
+                f"The zoo for {algo!r} has no variant {variant!r} of {env_id!r}.{hint} "
+                f"Variants: {known or 'none'}."
+            )
+        entry = zoo[key]
+    else:
+        entry = zoo.get(env_id, zoo.get("default"))
     if entry is None:
         raise ZooError(
             f"The zoo for {algo!r} has no entry for {env_id!r} and no 'default' entry; add one."

@@ -38,3 +38,32 @@ Acrobot-v1:
   policy: MlpPolicy
   n_timesteps: 6000
   rollout_steps: 1000
+
+# Handwriting (reference Figure 12; set DAGGER_GYM_OCR_DATA to ocr_letters.npz, see README).
+DaggerGym/Handwriting-v0:
+  policy: LinearPolicy        # the reference's linear multiclass SVM (Crammer-Singer hinge)
+  policy_kwargs: {loss: hinge, l2: 1.0e-6}
+  env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
+  eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
+  n_envs: 8
+  rollout_steps: 47000        # about one pass over the training words (folds 0-8) per round
+  n_timesteps: 940000         # 20 rounds, as in the reference's Figure 12
+  n_eval_episodes: all        # every word of the test fold, once
+  n_eval_envs: 1
+  return_best: false
+  learner: convex_ftl
+  learner_kwargs: {max_iter: 50}
+
+# Past the reference: an MLP on the pixels and the last two predicted letters.
+DaggerGym/Handwriting-v0@mlp:
+  policy: MlpPolicy
+  policy_kwargs: {net_arch: [256, 256]}
+  learner_kwargs: {gradient_steps: 2000, batch_size: 256}
+  env_kwargs: {history: 2, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
+  eval_env_kwargs: {history: 2, folds: [9], word_order: sequential}
+  n_envs: 8
+  rollout_steps: 47000        # about one pass over the training words (folds 0-8) per round
+  n_timesteps: 940000         # 20 rounds, as in the reference's Figure 12
+  n_eval_episodes: all        # every word of the test fold, once
+  n_eval_envs: 1
+  return_best: false

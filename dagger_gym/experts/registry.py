@@ -35,7 +35,7 @@ def _strip_module(env_id: str) -> str:
     return env_id.split(":", 1)[1] if ":" in env_id else env_id
 
 
-def expert_for(env_or_id: gym.Env[Any, Any] | str) -> Expert:
+def expert_for(env_or_id: gym.Env[Any, Any] | str, **make_kwargs: Any) -> Expert:
     """The expert the library ships for a task.
 
     Envs of dagger-gym provide their own privileged expert (``expert_action()`` on the unwrapped
@@ -44,6 +44,8 @@ def expert_for(env_or_id: gym.Env[Any, Any] | str) -> Expert:
 
     Args:
         env_or_id: An env (its ``spec.id`` decides) or a registered id.
+        **make_kwargs: Arguments for ``gymnasium.make`` when an id of an env that provides its
+            own expert is given (the env is built to read its action space).
 
     Returns:
         A fresh expert for the task.
@@ -58,7 +60,7 @@ def expert_for(env_or_id: gym.Env[Any, Any] | str) -> Expert:
         if env_id in _FACTORIES:
             return _FACTORIES[env_id]()
         try:
-            env = gym.make(env_or_id)
+            env = gym.make(env_or_id, **make_kwargs)
         except gym.error.Error as error:
             raise ValueError(_unknown_message(env_id, str(error))) from error
         try:

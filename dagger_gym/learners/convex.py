@@ -49,6 +49,8 @@ class ConvexFTL(OnlineLearner):
         tolerance_change: Stop when the objective or the step changes by less than this.
         history_size: L-BFGS memory (curvature pairs kept).
         chunk_size: Samples per chunk of the full-batch evaluation.
+        fit_on: ``"all"`` (Follow-the-Leader on D) or ``"round"`` (the new round's data only:
+            the per-round fit of SMILe's and SEARN's new components).
     """
 
     def __init__(
@@ -58,6 +60,7 @@ class ConvexFTL(OnlineLearner):
         tolerance_change: float = 1e-9,
         history_size: int = 20,
         chunk_size: int = 8192,
+        fit_on: str = "all",
     ) -> None:
         super().__init__(batch_size=chunk_size, max_grad_norm=None)
         for name, value in (
@@ -77,6 +80,9 @@ class ConvexFTL(OnlineLearner):
         self.tolerance_change = float(tolerance_change)
         self.history_size = int(history_size)
         self.chunk_size = int(chunk_size)
+        if fit_on not in ("all", "round"):
+            raise ValueError(f"fit_on must be 'all' (D) or 'round' (D_i), got {fit_on!r}.")
+        self.fit_on = fit_on
 
     def setup(
         self,
@@ -109,8 +115,12 @@ class ConvexFTL(OnlineLearner):
         """
         policy = self._policy()
         params = [p for p in policy.parameters() if p.requires_grad]
-        total_weight = float(np.sum(dataset.weights, dtype=np.float64))
-        if len(dataset) == 0 or not total_weight > 0:
+        # Rounds are appended in order, so the round's samples are one contiguous slice.
+        span = (0, len(dataset))
+        if self.fit_on == "round" and len(new_indices):
+            span = (int(new_indices.min()), int(new_indices.max()) + 1)
+        total_weight = float(np.sum(dataset.weights[span[0] : span[1]], dtype=np.float64))
+        if span[1] <= span[0] or not total_weight > 0:
             raise RuntimeError(
                 "ConvexFTL has nothing to fit: the aggregated dataset is empty or its weights sum "
                 "to zero. Collect at least one round with positive weights first."
@@ -127,7 +137,7 @@ class ConvexFTL(OnlineLearner):
 
         def closure() -> torch.Tensor:
             optimizer.zero_grad(set_to_none=False)
-            return self._objective(dataset, total_weight, backward=True)
+            return self._objective(dataset, span, total_weight, backward=True)
 
         policy.train(True)
         try:
@@ -146,13 +156,18 @@ class ConvexFTL(OnlineLearner):
         }
 
     def _objective(
-        self, dataset: AggregatedDataset, total_weight: float, backward: bool
+        self,
+        dataset: AggregatedDataset,
+        span: tuple[int, int],
+        total_weight: float,
+        backward: bool,
     ) -> torch.Tensor:
-        """Weighted mean loss over D, accumulating gradients chunk by chunk when ``backward``."""
+        """Weighted mean loss over ``span``, accumulating gradients chunk by chunk."""
         policy = self._policy()
         total = torch.zeros((), device=self.device)
-        for start in range(0, len(dataset), self.chunk_size):
-            batch = batch_to_torch(dataset.get(slice(start, start + self.chunk_size)), self.device)
+        for start in range(span[0], span[1], self.chunk_size):
+            stop = min(start + self.chunk_size, span[1])
+            batch = batch_to_torch(dataset.get(slice(start, stop)), self.device)
             with torch.set_grad_enabled(backward):
                 losses = self.loss_fn(policy, batch)
                 loss = (losses * batch["weights"]).sum() / total_weight
@@ -169,4 +184,5 @@ class ConvexFTL(OnlineLearner):
             "tolerance_change": self.tolerance_change,
             "history_size": self.history_size,
             "chunk_size": self.chunk_size,
+            "fit_on": self.fit_on,
         }

@@ -211,6 +211,11 @@ class HandwritingEnv(gym.Env[np.ndarray, np.int64]):
         """The number of words in the env's folds (episodes of one sequential pass)."""
         return int(self.words.shape[0])
 
+    @property
+    def episodes_per_pass(self) -> int:
+        """Episodes that visit every word once (``n_eval_episodes="all"`` in the trainers)."""
+        return self.n_words
+
     def _observation(self) -> np.ndarray:
         position = self._position
         pixels = self._rows[self._start + min(position, self._length - 1)]

@@ -1,0 +1,87 @@
+# SEARN (reference §3.4): keys are constructor arguments of dagger_gym.trainers.SEARN, plus
+# policy, n_timesteps and env_kwargs. Discrete action spaces only.
+default:
+  policy: MlpPolicy
+  n_timesteps: !!float 1e4
+  rollout_steps: 1000
+  alpha: 0.1
+  cost_estimate: rollout
+
+CartPole-v1:
+  policy: MlpPolicy
+  n_timesteps: 1500
+  rollout_steps: 500
+  alpha: 0.5
+  # rollouts of 500-step episodes for every visited state are dear: the cheap costs (0 for
+  # the expert's action, 1 for the others); use cost_estimate=rollout with rollout_horizon=50
+  # and rollout_fraction=0.2 for cost-to-go estimates.
+  cost_estimate: expert
+  n_eval_episodes: 5
+  learner_kwargs:
+    gradient_steps: 500
+
+# Handwriting (reference Figure 12: SEARN with alpha 1, 0.8 and 0.1). For the Hamming loss
+# the cost-to-go of a letter under the expert is 1 if it is wrong, 0 if right: the cheap costs.
+DaggerGym/Handwriting-v0:
+  policy: LinearPolicy        # the reference's linear multiclass SVM (Crammer-Singer hinge)
+  policy_kwargs: {loss: hinge, l2: 1.0e-6}
+  env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
+  eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
+  n_envs: 8
+  rollout_steps: 47000        # about one pass over the training words (folds 0-8) per round
+  n_timesteps: 940000         # 20 rounds, as in the reference's Figure 12
+  n_eval_episodes: all        # every word of the test fold, once
+  n_eval_envs: 1
+  return_best: false
+  alpha: 0.8
+  cost_estimate: expert
+  learner: convex_ftl
+  learner_kwargs: {max_iter: 50, fit_on: round}
+
+DaggerGym/Handwriting-v0@alpha1:
+  policy: LinearPolicy        # the reference's linear multiclass SVM (Crammer-Singer hinge)
+  policy_kwargs: {loss: hinge, l2: 1.0e-6}
+  env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
+  eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
+  n_envs: 8
+  rollout_steps: 47000        # about one pass over the training words (folds 0-8) per round
+  n_timesteps: 940000         # 20 rounds, as in the reference's Figure 12
+  n_eval_episodes: all        # every word of the test fold, once
+  n_eval_envs: 1
+  return_best: false
+  alpha: 1.0
+  cost_estimate: expert
+  learner: convex_ftl
+  learner_kwargs: {max_iter: 50, fit_on: round}
+
+DaggerGym/Handwriting-v0@alpha0.8:
+  policy: LinearPolicy        # the reference's linear multiclass SVM (Crammer-Singer hinge)
+  policy_kwargs: {loss: hinge, l2: 1.0e-6}
+  env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
+  eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
+  n_envs: 8
+  rollout_steps: 47000        # about one pass over the training words (folds 0-8) per round
+  n_timesteps: 940000         # 20 rounds, as in the reference's Figure 12
+  n_eval_episodes: all        # every word of the test fold, once
+  n_eval_envs: 1
+  return_best: false
+  alpha: 0.8
+  cost_estimate: expert
+  learner: convex_ftl
+  learner_kwargs: {max_iter: 50, fit_on: round}
+
+DaggerGym/Handwriting-v0@alpha0.1:
+  policy: LinearPolicy        # the reference's linear multiclass SVM (Crammer-Singer hinge)
+  policy_kwargs: {loss: hinge, l2: 1.0e-6}
+  env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
+  eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
+  n_envs: 8
+  rollout_steps: 47000        # about one pass over the training words (folds 0-8) per round
+  n_timesteps: 940000         # 20 rounds, as in the reference's Figure 12
+  n_eval_episodes: all        # every word of the test fold, once
+  n_eval_envs: 1
+  return_best: false
+  alpha: 0.1
+  cost_estimate: expert
+  learner: convex_ftl
+  learner_kwargs: {max_iter: 50, fit_on: round}

@@ -1,0 +1,40 @@
+# SMILe (reference §4.1): keys are constructor arguments of dagger_gym.trainers.SMILe, plus
+# policy, n_timesteps (expert labels collected) and env_kwargs.
+default:
+  policy: MlpPolicy
+  n_timesteps: !!float 1e4
+  rollout_steps: 1000
+  alpha: 0.1
+
+CartPole-v1:
+  policy: MlpPolicy
+  n_timesteps: 3000
+  rollout_steps: 500
+  alpha: 0.3
+  n_eval_episodes: 5
+  learner_kwargs:
+    gradient_steps: 500
+
+Pendulum-v1:
+  policy: MlpPolicy
+  n_timesteps: 12000
+  rollout_steps: 2000
+  alpha: 0.3
+  learner_kwargs:
+    gradient_steps: 2000
+
+# Handwriting (reference Figure 12: Sm0.1).
+DaggerGym/Handwriting-v0:
+  policy: LinearPolicy        # the reference's linear multiclass SVM (Crammer-Singer hinge)
+  policy_kwargs: {loss: hinge, l2: 1.0e-6}
+  env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
+  eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
+  n_envs: 8
+  rollout_steps: 47000        # about one pass over the training words (folds 0-8) per round
+  n_timesteps: 940000         # 20 rounds, as in the reference's Figure 12
+  n_eval_episodes: all        # every word of the test fold, once
+  n_eval_envs: 1
+  return_best: false
+  alpha: 0.1
+  learner: convex_ftl
+  learner_kwargs: {max_iter: 50, fit_on: round}

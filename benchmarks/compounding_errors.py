@@ -11,12 +11,14 @@ few cells the expert visits, so its mistakes take it to cells where it acts at r
 drifts away: the T^2 epsilon compounding of §4.1. DAgger, SEARN and SMILe train on the
 states their own policies reach.
 
-Every method gets the same expert labels (rounds x rollout_steps); SEARN estimates the
-cost-to-go of the 3 actions by rollouts of its current policy over the next 20 steps. The
+Every method gets the same expert labels (rounds x rollout_steps); SEARN (alpha 0.4)
+estimates the cost-to-go of the 3 actions by rollouts of its current policy over the next 20
+steps; SMILe mixes with alpha 0.3 (0.1, the reference's choice for Super Mario, needs more
+rounds than this budget gives: with 8 rounds it is barely above supervised). The
 table prints the mean return of the returned policy (100 deterministic episodes, 3 seeds)
 and the wall time per round, collection and update apart.
 
-    python benchmarks/compounding_errors.py [--seeds 3] [--rounds 4] [--rollout-steps 250]
+    python benchmarks/compounding_errors.py [--seeds 3] [--rounds 8] [--rollout-steps 125]
 """
 
 from __future__ import annotations
@@ -89,7 +91,7 @@ def make_trainer(name: str, seed: int, rollout_steps: int) -> Any:
     if name == "DAgger":
         return DAgger("MlpPolicy", ENV_ID, **common)
     if name == "SMILe":
-        return SMILe("MlpPolicy", ENV_ID, alpha=0.1, **common)
+        return SMILe("MlpPolicy", ENV_ID, alpha=0.3, **common)
     return SEARN(
         "MlpPolicy", ENV_ID, alpha=0.4, cost_estimate="rollout", rollout_horizon=20, **common
     )
@@ -98,8 +100,8 @@ def make_trainer(name: str, seed: int, rollout_steps: int) -> Any:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
-    parser.add_argument("--rounds", type=int, default=4)
-    parser.add_argument("--rollout-steps", type=int, default=250)
+    parser.add_argument("--rounds", type=int, default=8)
+    parser.add_argument("--rollout-steps", type=int, default=125)
     args = parser.parse_args()
     torch.set_num_threads(1)
     gym.register(ENV_ID, entry_point=DriftEnv, max_episode_steps=200)

@@ -16,10 +16,12 @@ after each round. The methods and their hyperparameters are the zoo's entries fo
 | DAgger MLP h=2 | ``dagger@mlp``: an MLP on pixels + the last two predicted letters |
 
 Prints the accuracy of each method per round (mean over the folds run), the time per round,
-and writes a PNG like Figure 12 (accuracy against round).
+and writes a PNG like Figure 12 (accuracy against round). ``--pass-fraction`` shortens the
+rounds (a quarter pass per round makes the 20 rounds about four times cheaper: the exact
+Follow-the-Leader refits of the linear learners grow with the aggregated data).
 
     export DAGGER_GYM_OCR_DATA=../shared/data/ocr_letters.npz
-    python benchmarks/figure12_handwriting.py [--folds 9] [--rounds 20] [--methods ...]
+    python benchmarks/figure12_handwriting.py [--folds 9] [--rounds 20] [--pass-fraction 1]
 """
 
 from __future__ import annotations
@@ -88,6 +90,7 @@ def main() -> None:
     parser.add_argument("--folds", type=int, nargs="*", default=list(range(10)))
     parser.add_argument("--rounds", type=int, default=20)
     parser.add_argument("--methods", nargs="*", default=list(METHODS))
+    parser.add_argument("--pass-fraction", type=float, default=1.0)
     parser.add_argument("--output", default="benchmarks/output/figure12.png")
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -96,7 +99,7 @@ def main() -> None:
     times: dict[str, list[tuple[float, float]]] = {name: [] for name in args.methods}
     for fold in args.folds:
         test_words = data.folds == fold
-        chars_per_pass = int(data.word_lengths[~test_words].sum())
+        chars_per_pass = int(args.pass_fraction * data.word_lengths[~test_words].sum())
         for name in args.methods:
             tic = time.perf_counter()
             history = run_method(name, fold, args.rounds, chars_per_pass)
@@ -108,7 +111,10 @@ def main() -> None:
                 flush=True,
             )
     mean_curves = {name: np.mean(c, axis=0) for name, c in curves.items()}
-    print(f"\ncharacter accuracy on the test fold(s) {args.folds}, mean per round")
+    print(
+        f"\ncharacter accuracy on the test fold(s) {args.folds}, mean per round "
+        f"({args.pass_fraction:g} of a pass over the training words per round)"
+    )
     shown = [r for r in (1, 2, 3, 5, 10, 15, 20) if r <= args.rounds]
     print(
         f"{'method':<16}" + "".join(f"  r{r:<5}" for r in shown) + "   best   collect s  update s"

@@ -51,7 +51,7 @@ def _fit(policy, dataset, loss_fn=None, **kwargs) -> dict[str, float]:
     return learner.update(dataset, np.arange(len(dataset)), 1)
 
 
-@pytest.mark.parametrize("loss", ["hinge", "hinge_pairs", "logistic", "ridge"])
+@pytest.mark.parametrize("loss", ["hinge", "hinge_pairs", "squared_hinge", "logistic", "ridge"])
 def test_each_discrete_loss_fits_a_separable_problem_in_one_update(loss):
     x, y = _blobs()
     torch.manual_seed(0)

@@ -24,7 +24,7 @@ from torch.nn import functional as F
 
 __all__ = ["BOX_LOSSES", "DISCRETE_LOSSES", "LinearPolicy"]
 
-DISCRETE_LOSSES = ("hinge", "hinge_pairs", "logistic", "ridge")
+DISCRETE_LOSSES = ("hinge", "hinge_pairs", "squared_hinge", "logistic", "ridge")
 """Losses of :class:`LinearPolicy` for ``Discrete`` action spaces."""
 BOX_LOSSES = ("ridge",)
 """Losses of :class:`LinearPolicy` for ``Box`` action spaces."""
@@ -79,6 +79,9 @@ class LinearPolicy(BasePolicy):
       - ``"hinge_pairs"``: the all-pairs reduction (reference §3.2): one binary linear SVM per
         pair of actions ``a < b``, trained on the samples labelled ``a`` or ``b``; the action
         with the most pairwise votes wins (ties go to the larger mean pairwise margin);
+      - ``"squared_hinge"``: one-vs-rest L2-loss SVMs, ``sum_k max(0, 1 - y_k s_k)^2`` with
+        ``y_k = +1`` for the label and ``-1`` otherwise (liblinear's default linear SVM): smooth,
+        so :class:`~dagger_gym.learners.ConvexFTL` solves it exactly;
       - ``"logistic"``: softmax cross-entropy (regularised logistic regression, §4.2);
       - ``"ridge"``: ``1/2 ||s - onehot(y)||^2``, acting by ``argmax_k s_k``.
 
@@ -249,6 +252,10 @@ class LinearPolicy(BasePolicy):
         if self.loss == "ridge":
             one_hot = F.one_hot(target, outputs.shape[1]).to(outputs.dtype)
             return 0.5 * (outputs - one_hot).pow(2).sum(dim=1)
+        if self.loss == "squared_hinge":
+            # One-vs-rest L2-loss SVMs (liblinear's default): smooth, so L-BFGS converges.
+            signs = 2.0 * F.one_hot(target, outputs.shape[1]).to(outputs.dtype) - 1.0
+            return F.relu(1.0 - signs * outputs).pow(2).sum(dim=1)
         if self.loss == "hinge_pairs":
             signs = self._pair_signs[target]  # +1 / -1 on the pairs holding the label, else 0
             return (F.relu(1.0 - signs * outputs) * signs.abs()).sum(dim=1)

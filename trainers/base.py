@@ -30,7 +30,6 @@ import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.policies import (
     ActorCriticCnnPolicy,
@@ -39,13 +38,15 @@ from stable_baselines3.common.policies import (
     MultiInputActorCriticPolicy,
 )
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecEnvWrapper
+from stable_baselines3.common.vec_env import DummyVecEnv
 
 from dagger_gym.data import AggregatedDataset
 from dagger_gym.experts import Expert, as_expert, check_action_space, expert_for
 from dagger_gym.learners import OnlineLearner, make_learner
 from dagger_gym.policies import LinearPolicy
-from dagger_gym.wrappers import EXPERT_ACTION_KEY, QueryExpert
+from dagger_gym.trainers.evaluation import RoundEvaluator
+from dagger_gym.trainers.labels import ExpertLabeller
+from dagger_gym.wrappers import QueryExpert
 
 __all__ = ["ImitationAlgorithm", "fit_each_round", "select_rows"]
 
@@ -208,7 +209,7 @@ class ImitationAlgorithm(BaseAlgorithm):
         self._expert_actions_executed = 0
         self._steps_collected = 0
         self._labels: np.ndarray | None = None
-        self._labeling_in_env = False
+        self._labeller: ExpertLabeller | None = None
         if _init_setup_model:
             self._setup_model()
 
@@ -291,7 +292,7 @@ class ImitationAlgorithm(BaseAlgorithm):
         if self.dataset is None:
             self.dataset = self._make_dataset()
         self._rng = np.random.default_rng(self.seed)
-        self._eval_env: VecEnv | None = None
+        self._evaluator: RoundEvaluator | None = None
 
     def _setup_learner(self) -> None:
         self.learner = make_learner(copy.deepcopy(self._learner_arg), **self.learner_kwargs)
@@ -319,11 +320,12 @@ class ImitationAlgorithm(BaseAlgorithm):
             "expert",
             "dataset",
             "learner",
-            "_eval_env",
+            "_evaluator",
             "_best_state",
             "round_zero_state",
             "eval_env_arg",
             "_labels",
+            "_labeller",
             "_episode_ids",
             "_episode_steps",
         ]
@@ -447,7 +449,7 @@ class ImitationAlgorithm(BaseAlgorithm):
             self._steps_collected += n_envs
             self._expert_actions_executed += int(np.sum(from_expert))
             self._update_info_buffer(infos, dones)
-            self._labels = self._next_labels(new_obs, infos, dones)
+            self._labels = self._labeller.after_step(new_obs, infos, dones)
             self._advance_episodes(dones)
             self._last_obs = new_obs  # type: ignore[assignment]
             self._last_episode_starts = dones
@@ -536,56 +538,17 @@ class ImitationAlgorithm(BaseAlgorithm):
         ]
         return float(np.nanmean(losses)) if losses else float("nan")
 
-    # ------------------------------------------------------------------ labels
+    # ------------------------------------------------------------------ labels and episodes
     def _start_labels(self) -> None:
         """Label the first observations of freshly reset envs and start their episodes."""
-        assert self.env is not None
-        self._labeling_in_env = all(self.env.env_is_wrapped(QueryExpert))
+        assert self.env is not None and isinstance(self.expert, Expert)
+        self._labeller = ExpertLabeller(self.env, self.expert)
+        self._labels = self._labeller.after_reset(self._last_obs)
         n_envs = self.env.num_envs
-        if self._labeling_in_env:
-            self._labels = self._stack([info[EXPERT_ACTION_KEY] for info in self._reset_infos()])
-        else:
-            self._labels = self._label_here(self._last_obs, np.arange(n_envs))
         self._episode_ids = self._next_episode + np.arange(n_envs)
         self._next_episode += n_envs
         self._episode_steps = np.zeros(n_envs, dtype=np.int64)
         self._last_episode_starts = np.ones(n_envs, dtype=bool)
-
-    def _next_labels(
-        self, new_obs: Any, infos: list[dict[str, Any]], dones: np.ndarray
-    ) -> np.ndarray:
-        assert self.env is not None
-        if self._labeling_in_env:
-            reset_infos = self._reset_infos() if np.any(dones) else []
-            labels = [
-                reset_infos[i][EXPERT_ACTION_KEY] if dones[i] else info[EXPERT_ACTION_KEY]
-                for i, info in enumerate(infos)
-            ]
-            return self._stack(labels)
-        return self._label_here(new_obs, np.arange(self.env.num_envs))
-
-    def _reset_infos(self) -> list[dict[str, Any]]:
-        """The infos of the last automatic resets, from the innermost VecEnv.
-
-        VecEnv wrappers (``VecTransposeImage``, ``VecNormalize``) keep a ``reset_infos`` of their
-        own that their ``step`` does not fill; the base VecEnv's is the real one.
-        """
-        venv = self.env
-        while isinstance(venv, VecEnvWrapper):
-            venv = venv.venv
-        assert venv is not None
-        return venv.reset_infos
-
-    def _label_here(self, obs: Any, indices: np.ndarray) -> np.ndarray:
-        """Label in this process: observation experts on the batch, privileged ones via the env."""
-        assert self.env is not None and isinstance(self.expert, Expert)
-        if self.expert.privileged:
-            actions = self.env.env_method("expert_action", indices=list(indices))
-            return self._stack([self.expert.check_label(action) for action in actions])
-        return self.expert.label_batch(obs)
-
-    def _stack(self, labels: list[Any]) -> np.ndarray:
-        return np.stack([np.asarray(label) for label in labels])
 
     def _advance_episodes(self, dones: np.ndarray) -> None:
         self._episode_steps += 1
@@ -595,80 +558,27 @@ class ImitationAlgorithm(BaseAlgorithm):
             self._episode_steps[i] = 0
 
     # ------------------------------------------------------------------ evaluation
-    def _evaluation_env(self) -> VecEnv | None:
-        if self.n_eval_episodes == 0:
-            return None
-        if self._eval_env is None:
-            self._eval_env = self._build_eval_env()
-        return self._eval_env
-
-    def _build_eval_env(self) -> VecEnv:
-        source = self.eval_env_arg
-        if isinstance(source, VecEnv):
-            return source
-        if isinstance(source, gym.Env):
-            return DummyVecEnv([lambda: Monitor(source)])
-        assert self.env is not None
-        spec = self.env.get_attr("spec", [0])[0]
-        env_id = source if isinstance(source, str) else None
-        if env_id is None and spec is None:
-            raise ValueError(
-                "Cannot build an evaluation env: the training env has no spec. Pass eval_env=... "
-                "or n_eval_episodes=0."
-            )
-        n_envs = self.n_eval_envs or (
-            1 if self.n_eval_episodes == "all" else max(1, min(self.n_eval_episodes, 4))
-        )
-        if env_id is not None:
-            return make_vec_env(env_id, n_envs=n_envs, env_kwargs=self.eval_env_kwargs)
-        kwargs = {**spec.kwargs, **self.eval_env_kwargs}
-        return make_vec_env(spec.id, n_envs=n_envs, env_kwargs=kwargs)
-
     def _evaluate_round(self) -> dict[str, float]:
-        """Evaluate the learner (not the mixture) and keep the best round's parameters."""
-        eval_env = self._evaluation_env()
-        if eval_env is None:
+        """Evaluate the learner (not the mixture) and keep the best round's policy."""
+        if self.n_eval_episodes == 0:
             self._best_state = None
             return {}
-        eval_env.seed(self._eval_seed())
-        metrics: dict[str, list[tuple[float, float]]] = {}
-
-        def gather(local: dict[str, Any], _: dict[str, Any]) -> None:
-            info = local["info"]
-            if local["done"] and "task_metrics" in info:
-                weight = float(info["task_metrics"].get("weight", 1.0))
-                for key, value in info["task_metrics"].items():
-                    if key != "weight":
-                        metrics.setdefault(key, []).append((float(value), weight))
-
-        n_episodes = self.n_eval_episodes
-        if n_episodes == "all":
-            n_episodes = int(sum(eval_env.get_attr("episodes_per_pass")))
-        rewards, lengths = evaluate_policy(
-            self.policy,
-            eval_env,
-            n_eval_episodes=n_episodes,
-            deterministic=True,
-            return_episode_rewards=True,
-            callback=gather,
-        )
-        mean_reward = float(np.mean(rewards))
-        stats = {
-            "eval_mean_reward": mean_reward,
-            "eval_std_reward": float(np.std(rewards)),
-            "eval_mean_ep_length": float(np.mean(lengths)),
-        }
-        for key, pairs in metrics.items():
-            values, weights = np.asarray(pairs).T
-            stats[f"eval_{key}"] = float(np.average(values, weights=weights))
-        if mean_reward > self.best_mean_reward or self._best_state is None:
-            self.best_mean_reward = mean_reward
+        if self._evaluator is None:
+            seed = 10_000 + (self.seed if self.seed is not None else 0)
+            self._evaluator = RoundEvaluator(
+                self.eval_env_arg,
+                self.eval_env_kwargs,
+                self.n_eval_episodes,
+                self.n_eval_envs,
+                seed,
+            )
+        assert self.env is not None
+        stats = self._evaluator.evaluate(self.policy, self.env)
+        if stats["eval_mean_reward"] > self.best_mean_reward or self._best_state is None:
+            self.best_mean_reward = stats["eval_mean_reward"]
             self.best_round = self._round
             self._best_state = self._snapshot_policy()
         return stats
-
-    def _eval_seed(self) -> int:
-        return 10_000 + (self.seed if self.seed is not None else 0)
 
     # ------------------------------------------------------------------ logging
     def _log_round(self, stats: dict[str, float], log_interval: int) -> None:

@@ -11,7 +11,6 @@ import torch
 
 from dagger_gym.policies import NonStationaryPolicy
 from dagger_gym.trainers.base import ImitationAlgorithm, fit_each_round
-from dagger_gym.wrappers import EXPERT_ACTION_KEY
 
 __all__ = ["ForwardTraining"]
 
@@ -147,19 +146,10 @@ class ForwardTraining(ImitationAlgorithm):
                     self._last_obs[key][i] = observation[key]
             else:
                 self._last_obs[i] = observation  # type: ignore[index]
-            self._labels[i] = (  # type: ignore[index]
-                info[EXPERT_ACTION_KEY]
-                if self._labeling_in_env
-                else self._label_here(self._select_obs(int(i)), np.array([i]))[0]
-            )
+            self._labels[i] = self._labeller.after_env_reset(int(i), observation, info)  # type: ignore[index, union-attr]
             self._episode_ids[i] = self._next_episode
             self._next_episode += 1
             self._episode_steps[i] = 0
-
-    def _select_obs(self, i: int) -> Any:
-        if isinstance(self._last_obs, dict):
-            return {key: value[i : i + 1] for key, value in self._last_obs.items()}
-        return self._last_obs[i : i + 1]  # type: ignore[index]
 
     def _update_policy(self, new_indices: np.ndarray) -> dict[str, float]:
         """Fit policy j (this round's block) on this round's data."""

@@ -198,7 +198,12 @@ def evaluate(args: argparse.Namespace) -> tuple[float, float]:
     if path.is_dir():
         config = path / "config.yml"
         if config.exists():
-            env_kwargs = (yaml.safe_load(config.read_text()) or {}).get("env_kwargs") or {}
+            # The run's evaluation setting (held-out folds) over its training one.
+            content = yaml.safe_load(config.read_text()) or {}
+            env_kwargs = {
+                **(content.get("env_kwargs") or {}),
+                **(content.get("eval_env_kwargs") or {}),
+            }
         path = path / "model.zip"
     if not path.exists():
         raise SystemExit(f"error: no model at {path}; give a run folder or a model.zip.")

@@ -344,3 +344,45 @@ def test_smile_trains_on_continuous_actions():
     model.learn(400)
     actions, _ = model.predict(np.zeros((3, 3), dtype=np.float32))
     assert actions.shape == (3, 1) and np.all(np.abs(actions) <= 2.0)
+
+
+def test_aggrevate_uniform_exploration_observes_one_cost_per_state():
+    model = AggreVaTe(
+        "MlpPolicy",
+        "CartPole-v1",
+        exploration="uniform",
+        rollout_steps=300,
+        sample_probability=0.3,
+        rollout_horizon=20,
+        seed=0,
+        n_eval_episodes=0,
+        learner_kwargs={"gradient_steps": 50},
+    )
+    model.learn(600)
+    costs = model.dataset.costs
+    observed = ~np.isnan(costs)
+    assert len(costs) > 50 and np.all(observed.sum(axis=1) == 1)
+    # Both actions get explored, and an observed cost is minus a return of at most 21 steps.
+    assert observed.any(axis=0).all() and np.all((costs[observed] <= 0) & (costs[observed] >= -21))
+    assert np.isfinite(model.round_history[-1]["train_loss"])
+
+
+def test_cost_regression_fits_the_observed_costs():
+    from dagger_gym.learners import action_scores, cost_regression_losses
+
+    model = AggreVaTe("MlpPolicy", "CartPole-v1", rollout_steps=10, n_eval_episodes=0, seed=0)
+    policy = model.policy
+    obs = torch.zeros((4, 4))
+    costs = torch.tensor(
+        [[-3.0, float("nan")], [float("nan"), -1.0], [-2.0, float("nan")], [-2.0, -5.0]]
+    )
+    optimizer = torch.optim.Adam(policy.parameters(), lr=0.01)
+    for _ in range(300):
+        loss = cost_regression_losses(policy, {"obs": obs, "costs": costs}, scale=1.0).mean()
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+    scores = action_scores(policy, obs)[0].detach()
+    # Same observation for all rows: each action's score fits the mean of minus its observed
+    # costs, a row weighing 1 / (its observed entries): (3 + 2 + 2/2) / 2.5 and (1 + 5/2) / 1.5.
+    np.testing.assert_allclose(scores.numpy(), [2.4, 3.5 / 1.5], atol=0.05)

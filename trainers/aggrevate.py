@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
 
+from dagger_gym.learners import cost_regression_losses
 from dagger_gym.trainers.dagger import DAgger
 from dagger_gym.trainers.rollouts import ClonedRollouts
 
@@ -20,9 +22,14 @@ class AggreVaTe(ClonedRollouts, DAgger):
     the paper's "uniformly drawn step"), every action is taken in a copy of the env restored to
     that state and the expert then acts to the episode's end (or ``rollout_horizon`` steps):
     the returns give the cost-to-go Q*(s, a) of each action. The samples and their cost vectors
-    are aggregated, and the policy is fitted on all of them with a cost-sensitive loss. This is
-    the variant of the paper that explores all actions through state cloning; it has lower
-    variance than trying one uniformly drawn action per trajectory.
+    are aggregated, and the policy is fitted on all of them with a cost-sensitive loss
+    (``exploration="clone"``, the default: every action is tried from the cloned state).
+    ``exploration="uniform"`` is the paper's cheaper variant: one uniformly drawn action per
+    sampled state, whose cost-to-go alone is known (the others are stored as NaN); the policy's
+    scores are then regressed on the observed costs
+    (:func:`~dagger_gym.learners.cost_regression_losses`, costs divided by ``cost_scale``) and
+    it acts greedily on them. Where the expert recovers from any single action (CartPole), the
+    uniform variant sees no difference between actions and learns little: clone there.
 
     Args:
         policy: ``"MlpPolicy"``, ... (Discrete actions).
@@ -33,6 +40,9 @@ class AggreVaTe(ClonedRollouts, DAgger):
         rollout_horizon: Expert rollout length after the action (None: to the episode's end).
         tie_break: Cost added to every action but the expert's, far below real cost gaps, so
             that where all actions tie the expert's choice is learned (0 disables it).
+        exploration: ``"clone"`` (every action) or ``"uniform"`` (one random action).
+        cost_scale: Divides the costs in the uniform variant's regression (default: the
+            rollout horizon, else the episode limit, else 1).
         **kwargs: See :class:`~dagger_gym.trainers.dagger.DAgger`.
     """
 
@@ -44,21 +54,47 @@ class AggreVaTe(ClonedRollouts, DAgger):
         sample_probability: float = 0.1,
         rollout_horizon: int | None = None,
         tie_break: float = 1e-3,
+        exploration: str = "clone",
+        cost_scale: float | None = None,
         **kwargs: Any,
     ) -> None:
         if not 0.0 < sample_probability <= 1.0:
             raise ValueError(f"sample_probability must lie in (0, 1], got {sample_probability}.")
+        if exploration not in ("clone", "uniform"):
+            raise ValueError(f"exploration must be 'clone' or 'uniform', got {exploration!r}.")
         self.sample_probability = sample_probability
         self.rollout_horizon = rollout_horizon
         self.tie_break = tie_break
+        self.exploration = exploration
+        self.cost_scale = cost_scale
         super().__init__(policy, env, expert, **kwargs)
+
+    def _loss_fn(self) -> Any:
+        if self.exploration == "clone":
+            return super()._loss_fn()
+        scale = self.cost_scale or self.rollout_horizon
+        if scale is None and self.env is not None:
+            spec = self.env.get_attr("spec", [0])[0]
+            scale = getattr(spec, "max_episode_steps", None)
+        return functools.partial(cost_regression_losses, scale=float(scale or 1.0))
+
+    def _rollout_copies(self) -> int:
+        return 1 if self.exploration == "uniform" else super()._rollout_copies()
 
     def _record(self, obs: Any, labels: np.ndarray) -> None:
         assert self.dataset is not None
         mask = self._rng.random(len(labels)) < self.sample_probability
         if not mask.any():
             return
-        costs = self._rollout_costs(np.flatnonzero(mask), self._follow_expert)
+        states = np.flatnonzero(mask)
+        if self.exploration == "clone":
+            costs = self._rollout_costs(states, self._follow_expert)
+        else:
+            n_actions = int(self.action_space.n)  # type: ignore[attr-defined]
+            explored = self._rng.integers(n_actions, size=len(states))
+            observed = self._rollout_costs(states, self._follow_expert, explored)[:, 0]
+            costs = np.full((len(states), n_actions), np.nan, dtype=np.float32)
+            costs[np.arange(len(states)), explored] = observed
         self._record_rows(obs, labels, mask, costs)
 
     @staticmethod

@@ -29,43 +29,47 @@ Continuation = Callable[[Any, np.ndarray], np.ndarray]
 
 
 class CostToGo:
-    """Estimate Q(s, a) for every action of a ``Discrete`` space by parallel rollouts.
+    """Estimate Q(s, a) for actions of a ``Discrete`` space by parallel rollouts.
 
     Args:
         make_env: Builds one env like a training env (same wrappers, so that a snapshot of a
             training env restores into it, and with :class:`~dagger_gym.wrappers.QueryExpert`
             so that continuations can follow the expert).
-        n_actions: Size of the discrete action space (one env copy per action).
+        n_copies: Env copies, one per first action scored at once (the number of actions to
+            score every action, 1 for a single explored action).
         horizon: Rollout length after the first action (``None``: to the episode's end).
     """
 
     def __init__(
-        self, make_env: Callable[[], gym.Env[Any, Any]], n_actions: int, horizon: int | None = None
+        self, make_env: Callable[[], gym.Env[Any, Any]], n_copies: int, horizon: int | None = None
     ) -> None:
         if horizon is not None and horizon < 1:
             raise ValueError(f"rollout_horizon must be a positive integer or None, got {horizon}.")
-        self.envs = DummyVecEnv([make_env for _ in range(n_actions)])
+        self.envs = DummyVecEnv([make_env for _ in range(n_copies)])
         self.envs.reset()  # the checkers and OrderEnforcing want a reset before any step
-        self.n_actions = n_actions
+        self.n_copies = n_copies
         self.horizon = horizon
         self.rollout_steps = 0
         """Env steps spent on rollouts so far (all copies)."""
 
-    def estimate(self, state: Any, continuation: Continuation) -> np.ndarray:
-        """Costs-to-go of every action at the snapshotted ``state``.
+    def estimate(
+        self, state: Any, continuation: Continuation, first_actions: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Costs-to-go of ``first_actions`` (default: every action) at the snapshotted ``state``.
 
         Args:
             state: A snapshot from ``get_state()`` of a training env.
             continuation: The policy that acts after the first action.
+            first_actions: One first action per env copy.
 
         Returns:
-            ``(n_actions,)`` float32 costs.
+            ``(n_copies,)`` float32 costs, one per first action.
         """
-        for index in range(self.n_actions):
+        for index in range(self.n_copies):
             self.envs.env_method("set_state", state, indices=[index])
-        actions = np.arange(self.n_actions)
-        costs = np.zeros(self.n_actions, dtype=np.float64)
-        alive = np.ones(self.n_actions, dtype=bool)
+        actions = np.arange(self.n_copies) if first_actions is None else np.asarray(first_actions)
+        costs = np.zeros(self.n_copies, dtype=np.float64)
+        alive = np.ones(self.n_copies, dtype=bool)
         steps = 0
         while True:
             obs, rewards, dones, infos = self.envs.step(actions)
@@ -126,10 +130,25 @@ class ClonedRollouts:
     def _loss_fn(self) -> Any:
         return cost_sensitive_losses
 
-    def _rollout_costs(self, env_indices: np.ndarray, continuation: Continuation) -> np.ndarray:
-        """Costs-to-go of every action at the current states of the envs ``env_indices``."""
+    def _rollout_costs(
+        self,
+        env_indices: np.ndarray,
+        continuation: Continuation,
+        first_actions: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Costs-to-go at the current states of the envs ``env_indices``.
+
+        With ``first_actions`` (one per state), of that action only; otherwise of every action.
+        """
         states = self.env.env_method("get_state", indices=[int(i) for i in env_indices])  # type: ignore[attr-defined]
         estimator = self._rollouts()
+        if first_actions is not None:
+            return np.stack(
+                [
+                    estimator.estimate(s, continuation, [a])
+                    for s, a in zip(states, first_actions, strict=True)
+                ]
+            )
         costs = np.stack([estimator.estimate(state, continuation) for state in states])
         if self.tie_break:
             # Where actions tie (a strong expert recovers from any one action), the expert's
@@ -137,6 +156,10 @@ class ClonedRollouts:
             labels = self._labels[env_indices]  # type: ignore[attr-defined]
             costs += self.tie_break * (np.arange(costs.shape[1]) != labels[:, None])
         return costs
+
+    def _rollout_copies(self) -> int:
+        """Env copies per estimate: one per action (every action is scored)."""
+        return int(self.action_space.n)  # type: ignore[attr-defined]
 
     def _rollouts(self) -> CostToGo:
         if self._cost_to_go is None:
@@ -152,6 +175,5 @@ class ClonedRollouts:
                 base = gym.make(spec.id, max_episode_steps=spec.max_episode_steps, **spec.kwargs)
                 return self.wrap_training_env(Monitor(base), expert)
 
-            n_actions = int(self.action_space.n)  # type: ignore[attr-defined]
-            self._cost_to_go = CostToGo(make_env, n_actions, self.rollout_horizon)
+            self._cost_to_go = CostToGo(make_env, self._rollout_copies(), self.rollout_horizon)
         return self._cost_to_go

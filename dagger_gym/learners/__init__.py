@@ -8,7 +8,13 @@ from typing import Any
 from dagger_gym.learners.base import LossFunction, OnlineLearner
 from dagger_gym.learners.convex import ConvexFTL
 from dagger_gym.learners.hedge import Hedge
-from dagger_gym.learners.losses import batch_to_torch, cost_sensitive_losses, imitation_losses
+from dagger_gym.learners.losses import (
+    action_scores,
+    batch_to_torch,
+    cost_regression_losses,
+    cost_sensitive_losses,
+    imitation_losses,
+)
 from dagger_gym.learners.online import FTRL, FollowTheLeader, OnlineGradientDescent, WarmStartFTL
 
 LEARNERS: dict[str, type[OnlineLearner]] = {
@@ -57,7 +63,9 @@ __all__ = [
     "OnlineGradientDescent",
     "OnlineLearner",
     "WarmStartFTL",
+    "action_scores",
     "batch_to_torch",
+    "cost_regression_losses",
     "cost_sensitive_losses",
     "imitation_losses",
     "make_learner",

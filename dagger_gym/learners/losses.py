@@ -14,7 +14,13 @@ import numpy as np
 import torch
 from torch import nn
 
-__all__ = ["batch_to_torch", "cost_sensitive_losses", "imitation_losses"]
+__all__ = [
+    "action_scores",
+    "batch_to_torch",
+    "cost_regression_losses",
+    "cost_sensitive_losses",
+    "imitation_losses",
+]
 
 
 def batch_to_torch(batch: dict[str, Any], device: torch.device) -> dict[str, Any]:
@@ -100,3 +106,41 @@ def cost_sensitive_losses(policy: nn.Module, batch: dict[str, Any]) -> torch.Ten
     expected_excess = (torch.softmax(logits, dim=1) * excess).sum(dim=1)
     scale = gap.mean().clamp_min(1e-8)
     return (gap * cross_entropy + expected_excess) / scale
+
+
+def action_scores(policy: nn.Module, obs: Any) -> torch.Tensor:
+    """The policy's raw per-action scores (its greedy action is their argmax).
+
+    SB3 policies: the action net's unnormalised logits; linear policies: their outputs.
+    """
+    if hasattr(policy, "linear"):
+        return policy(obs)
+    features = policy.extract_features(obs, policy.pi_features_extractor)  # type: ignore[operator]
+    latent = policy.mlp_extractor.forward_actor(features)  # type: ignore[union-attr, operator]
+    return policy.action_net(latent)  # type: ignore[operator]
+
+
+def cost_regression_losses(
+    policy: nn.Module, batch: dict[str, Any], scale: float = 1.0
+) -> torch.Tensor:
+    """Regression of the observed costs-to-go on the policy's scores, one value per sample.
+
+    For partial feedback (AggreVaTe's uniform exploration: the cost of one action per state
+    is known, the others are NaN): the score of action a is trained toward ``-cost(a) / scale``
+    on the observed entries, so acting greedily on the scores picks the cheapest predicted
+    action (Ross & Bagnell 2014, cost-sensitive classification by regression).
+
+    Args:
+        policy: An SB3 policy over a discrete action space, or a linear policy.
+        batch: Tensors with ``obs`` and ``costs`` (NaN where a cost is unknown).
+        scale: Divides the costs (e.g. the rollout horizon), so targets are of order 1.
+
+    Returns:
+        A 1-D tensor of per-sample losses.
+    """
+    costs = batch["costs"]
+    observed = ~torch.isnan(costs)
+    scores = action_scores(policy, batch["obs"])
+    targets = -torch.nan_to_num(costs, nan=0.0) / scale
+    squared = torch.where(observed, (scores - targets) ** 2, torch.zeros_like(scores))
+    return squared.sum(dim=1) / observed.sum(dim=1).clamp_min(1)

@@ -296,7 +296,13 @@ class ImitationAlgorithm(BaseAlgorithm):
 
     def _setup_learner(self) -> None:
         self.learner = make_learner(copy.deepcopy(self._learner_arg), **self.learner_kwargs)
-        self._attach_learner(self.policy, self.policy.optimizer)
+        # Composite policies (mixtures, one policy per time step) have no joint optimizer:
+        # their trainers attach the learner to each component they train.
+        if self._has_optimizer():
+            self._attach_learner(self.policy, self.policy.optimizer)
+
+    def _has_optimizer(self) -> bool:
+        return getattr(self.policy, "optimizer", None) is not None
 
     def _attach_learner(self, policy: torch.nn.Module, optimizer: torch.optim.Optimizer) -> None:
         """Point the learner at the policy (or component) it trains next."""
@@ -309,7 +315,7 @@ class ImitationAlgorithm(BaseAlgorithm):
 
     def _optimizers(self) -> list[torch.optim.Optimizer]:
         """Optimizers whose learning rate follows ``learning_rate`` (SB3's schedule)."""
-        return [self.policy.optimizer]
+        return [self.policy.optimizer] if self._has_optimizer() else []
 
     def _make_dataset(self) -> AggregatedDataset:
         return AggregatedDataset(self.observation_space, self.action_space)
@@ -331,7 +337,7 @@ class ImitationAlgorithm(BaseAlgorithm):
         ]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        return ["policy", "policy.optimizer"], []
+        return (["policy", "policy.optimizer"] if self._has_optimizer() else ["policy"]), []
 
     # ------------------------------------------------------------------ the round loop
     def learn(

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import copy
 import math
 from typing import Any
 
 import numpy as np
-import torch
 
 from dagger_gym.policies import NonStationaryPolicy
 from dagger_gym.trainers.base import ImitationAlgorithm, fit_each_round
@@ -88,17 +86,6 @@ class ForwardTraining(ImitationAlgorithm):
                 "max_episode_steps)."
             )
         return int(limit)
-
-    def _setup_learner(self) -> None:
-        from dagger_gym.learners import make_learner
-
-        self.learner = make_learner(copy.deepcopy(self._learner_arg), **self.learner_kwargs)
-
-    def _optimizers(self) -> list[torch.optim.Optimizer]:
-        return []
-
-    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        return ["policy"], []
 
     @property
     def n_policies(self) -> int:

@@ -65,18 +65,6 @@ class MixtureTrainer(ImitationAlgorithm):
             self.policy_kwargs = {"expert_weight": 1.0, "draw": "step", "seed": self.seed}
         super()._setup_model()
 
-    def _setup_learner(self) -> None:
-        from dagger_gym.learners import make_learner
-
-        # Attached to each new component in _update_policy; the mixture itself has no optimizer.
-        self.learner = make_learner(copy.deepcopy(self._learner_arg), **self.learner_kwargs)
-
-    def _optimizers(self) -> list[torch.optim.Optimizer]:
-        return []
-
-    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        return ["policy"], []
-
     def _new_component(self) -> torch.nn.Module:
         component = self.component_class(  # type: ignore[operator]
             self.observation_space, self.action_space, self.lr_schedule, **self.component_kwargs

@@ -41,8 +41,9 @@ Acrobot-v1:
 
 # Handwriting (reference Figure 12; set DAGGER_GYM_OCR_DATA to ocr_letters.npz, see README).
 DaggerGym/Handwriting-v0:
-  policy: LinearPolicy        # the reference's linear multiclass SVM (Crammer-Singer hinge)
-  policy_kwargs: {loss: hinge, l2: 1.0e-6}
+  policy: LinearPolicy        # the reference's linear SVM: the all-pairs reduction
+  policy_kwargs: {loss: hinge_pairs, l2: 1.0e-6}
+  learning_rate: 0.003
   env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
   eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
   n_envs: 8
@@ -51,8 +52,7 @@ DaggerGym/Handwriting-v0:
   n_eval_episodes: all        # every word of the test fold, once
   n_eval_envs: 1
   return_best: false
-  learner: convex_ftl
-  learner_kwargs: {max_iter: 50}
+  learner_kwargs: {gradient_steps: 2000, batch_size: 256}   # warm-started FTL
 
 # Past the reference: an MLP on the pixels and the last two predicted letters.
 DaggerGym/Handwriting-v0@mlp:

@@ -23,8 +23,9 @@ CartPole-v1:
 # Handwriting (reference Figure 12: SEARN with alpha 1, 0.8 and 0.1). For the Hamming loss
 # the cost-to-go of a letter under the expert is 1 if it is wrong, 0 if right: the cheap costs.
 DaggerGym/Handwriting-v0:
-  policy: LinearPolicy        # the reference's linear multiclass SVM (Crammer-Singer hinge)
-  policy_kwargs: {loss: hinge, l2: 1.0e-6}
+  policy: LinearPolicy        # the reference's linear SVM: the all-pairs reduction
+  policy_kwargs: {loss: hinge_pairs, l2: 1.0e-6}
+  learning_rate: 0.003
   env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
   eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
   n_envs: 8
@@ -35,12 +36,12 @@ DaggerGym/Handwriting-v0:
   return_best: false
   alpha: 0.8
   cost_estimate: expert
-  learner: convex_ftl
-  learner_kwargs: {max_iter: 50, fit_on: round}
+  learner_kwargs: {gradient_steps: 2000, batch_size: 256}   # fitted on each round's data
 
 DaggerGym/Handwriting-v0@alpha1:
-  policy: LinearPolicy        # the reference's linear multiclass SVM (Crammer-Singer hinge)
-  policy_kwargs: {loss: hinge, l2: 1.0e-6}
+  policy: LinearPolicy        # the reference's linear SVM: the all-pairs reduction
+  policy_kwargs: {loss: hinge_pairs, l2: 1.0e-6}
+  learning_rate: 0.003
   env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
   eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
   n_envs: 8
@@ -51,12 +52,12 @@ DaggerGym/Handwriting-v0@alpha1:
   return_best: false
   alpha: 1.0
   cost_estimate: expert
-  learner: convex_ftl
-  learner_kwargs: {max_iter: 50, fit_on: round}
+  learner_kwargs: {gradient_steps: 2000, batch_size: 256}   # fitted on each round's data
 
 DaggerGym/Handwriting-v0@alpha0.8:
-  policy: LinearPolicy        # the reference's linear multiclass SVM (Crammer-Singer hinge)
-  policy_kwargs: {loss: hinge, l2: 1.0e-6}
+  policy: LinearPolicy        # the reference's linear SVM: the all-pairs reduction
+  policy_kwargs: {loss: hinge_pairs, l2: 1.0e-6}
+  learning_rate: 0.003
   env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
   eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
   n_envs: 8
@@ -67,12 +68,12 @@ DaggerGym/Handwriting-v0@alpha0.8:
   return_best: false
   alpha: 0.8
   cost_estimate: expert
-  learner: convex_ftl
-  learner_kwargs: {max_iter: 50, fit_on: round}
+  learner_kwargs: {gradient_steps: 2000, batch_size: 256}   # fitted on each round's data
 
 DaggerGym/Handwriting-v0@alpha0.1:
-  policy: LinearPolicy        # the reference's linear multiclass SVM (Crammer-Singer hinge)
-  policy_kwargs: {loss: hinge, l2: 1.0e-6}
+  policy: LinearPolicy        # the reference's linear SVM: the all-pairs reduction
+  policy_kwargs: {loss: hinge_pairs, l2: 1.0e-6}
+  learning_rate: 0.003
   env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
   eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
   n_envs: 8
@@ -83,5 +84,4 @@ DaggerGym/Handwriting-v0@alpha0.1:
   return_best: false
   alpha: 0.1
   cost_estimate: expert
-  learner: convex_ftl
-  learner_kwargs: {max_iter: 50, fit_on: round}
+  learner_kwargs: {gradient_steps: 2000, batch_size: 256}   # fitted on each round's data

@@ -25,8 +25,9 @@ Pendulum-v1:
 
 # Handwriting (reference Figure 12: Sm0.1).
 DaggerGym/Handwriting-v0:
-  policy: LinearPolicy        # the reference's linear multiclass SVM (Crammer-Singer hinge)
-  policy_kwargs: {loss: hinge, l2: 1.0e-6}
+  policy: LinearPolicy        # the reference's linear SVM: the all-pairs reduction
+  policy_kwargs: {loss: hinge_pairs, l2: 1.0e-6}
+  learning_rate: 0.003
   env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
   eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
   n_envs: 8
@@ -36,5 +37,4 @@ DaggerGym/Handwriting-v0:
   n_eval_envs: 1
   return_best: false
   alpha: 0.1
-  learner: convex_ftl
-  learner_kwargs: {max_iter: 50, fit_on: round}
+  learner_kwargs: {gradient_steps: 2000, batch_size: 256}   # fitted on each round's data

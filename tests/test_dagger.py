@@ -85,9 +85,9 @@ def test_beta_zero_and_one_decide_who_acts(cartpole_expert, beta):
     else:
         # Round 1 ran the untrained policy alone: its own deterministic actions, never the expert's.
         assert model.round_history[0]["expert_action_fraction"] == 0.0
-        model2 = DAgger("MlpPolicy", "CartPole-v1", expert=cartpole_expert, seed=0, **FAST)
-        model2.policy.load_state_dict(model.round_zero_state)
-        learner_actions, _ = model2.policy.predict(
+        # The same seed builds the same untrained policy that acted in round 1.
+        untrained = DAgger("MlpPolicy", "CartPole-v1", expert=cartpole_expert, seed=0, **FAST)
+        learner_actions, _ = untrained.policy.predict(
             model.dataset.observations[first], deterministic=True
         )
         np.testing.assert_array_equal(executed, learner_actions)

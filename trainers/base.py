@@ -288,7 +288,6 @@ class ImitationAlgorithm(BaseAlgorithm):
             self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs
         ).to(self.device)
         self._setup_learner()
-        self.round_zero_state = copy.deepcopy(self.policy.state_dict())
         if self.dataset is None:
             self.dataset = self._make_dataset()
         self._rng = np.random.default_rng(self.seed)
@@ -328,7 +327,6 @@ class ImitationAlgorithm(BaseAlgorithm):
             "learner",
             "_evaluator",
             "_best_state",
-            "round_zero_state",
             "eval_env_arg",
             "_labels",
             "_labeller",

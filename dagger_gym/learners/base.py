@@ -49,7 +49,7 @@ class OnlineLearner(ABC):
     def setup(
         self,
         policy: nn.Module,
-        optimizer: torch.optim.Optimizer,
+        optimizer: torch.optim.Optimizer | None,
         device: torch.device | str = "cpu",
         seed: int | None = None,
         loss_fn: LossFunction | None = None,
@@ -58,7 +58,7 @@ class OnlineLearner(ABC):
 
         Args:
             policy: The policy (an SB3 ``BasePolicy`` or any module ``loss_fn`` understands).
-            optimizer: Its optimizer.
+            optimizer: Its optimizer (None for learners that build their own, like ConvexFTL).
             device: Where batches go.
             seed: Seed of the minibatch sampling.
             loss_fn: Per-sample loss; default: negative log-likelihood of the expert's action.
@@ -118,11 +118,19 @@ class OnlineLearner(ABC):
         return batch_to_torch(dataset.get(np.sort(indices)), self.device)
 
     def _policy(self) -> nn.Module:
-        if self.policy is None or self.optimizer is None:
+        if self.policy is None:
             raise RuntimeError(
                 f"{type(self).__name__} is not attached to a policy: the trainer calls setup()."
             )
         return self.policy
+
+    def _optimizer(self) -> torch.optim.Optimizer:
+        if self.optimizer is None:
+            raise RuntimeError(
+                f"{type(self).__name__} takes gradient steps and was attached without an "
+                "optimizer: pass the policy's optimizer to setup()."
+            )
+        return self.optimizer
 
     def _gradient_steps(
         self,
@@ -137,7 +145,7 @@ class OnlineLearner(ABC):
             The mean loss over the last tenth of the steps (the end-of-round training loss).
         """
         policy = self._policy()
-        assert self.optimizer is not None
+        optimizer = self._optimizer()
         policy.train(True)
         tail = max(1, n_steps // 10)
         recent: list[float] = []
@@ -148,11 +156,11 @@ class OnlineLearner(ABC):
             weights = batch["weights"]
             loss = (losses * weights).sum() / weights.sum().clamp_min(1e-12)
             objective = loss + penalty() if penalty is not None else loss
-            self.optimizer.zero_grad(set_to_none=True)
+            optimizer.zero_grad(set_to_none=True)
             objective.backward()
             if self.max_grad_norm is not None:
                 nn.utils.clip_grad_norm_(policy.parameters(), self.max_grad_norm)
-            self.optimizer.step()
+            optimizer.step()
             if step >= n_steps - tail:
                 recent.append(float(loss.detach()))
         policy.train(False)
@@ -161,7 +169,7 @@ class OnlineLearner(ABC):
     def _epochs(self, dataset: AggregatedDataset, pool: np.ndarray, n_epochs: int) -> float:
         """``n_epochs`` shuffled passes over ``pool``; returns the mean loss of the last pass."""
         policy = self._policy()
-        assert self.optimizer is not None
+        optimizer = self._optimizer()
         policy.train(True)
         last: list[float] = []
         for _ in range(n_epochs):
@@ -172,11 +180,11 @@ class OnlineLearner(ABC):
                 losses = self.loss_fn(policy, batch)
                 weights = batch["weights"]
                 loss = (losses * weights).sum() / weights.sum().clamp_min(1e-12)
-                self.optimizer.zero_grad(set_to_none=True)
+                optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 if self.max_grad_norm is not None:
                     nn.utils.clip_grad_norm_(policy.parameters(), self.max_grad_norm)
-                self.optimizer.step()
+                optimizer.step()
                 last.append(float(loss.detach()))
         policy.train(False)
         return float(np.mean(last)) if last else float("nan")

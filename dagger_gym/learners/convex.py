@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 import torch
-from torch import nn
 
 from dagger_gym.data import AggregatedDataset
 from dagger_gym.learners.base import OnlineLearner
@@ -83,22 +82,6 @@ class ConvexFTL(OnlineLearner):
         if fit_on not in ("all", "round"):
             raise ValueError(f"fit_on must be 'all' (D) or 'round' (D_i), got {fit_on!r}.")
         self.fit_on = fit_on
-
-    def setup(
-        self,
-        policy: nn.Module,
-        optimizer: torch.optim.Optimizer | None = None,
-        device: torch.device | str = "cpu",
-        seed: int | None = None,
-        loss_fn: Any = None,
-    ) -> None:
-        """Attach to the policy; ``optimizer`` is accepted for the interface and ignored."""
-        super().setup(policy, optimizer, device, seed, loss_fn)  # type: ignore[arg-type]
-
-    def _policy(self) -> nn.Module:
-        if self.policy is None:
-            raise RuntimeError("ConvexFTL is not attached to a policy: the trainer calls setup().")
-        return self.policy
 
     def update(
         self, dataset: AggregatedDataset, new_indices: np.ndarray, round_number: int

@@ -84,7 +84,7 @@ class FollowTheLeader(OnlineLearner):
 
     def _reinitialise(self) -> None:
         policy = self._policy()
-        assert self.optimizer is not None
+        optimizer = self._optimizer()
         make_fresh = getattr(policy, "_get_constructor_parameters", None)
         if make_fresh is not None:
             fresh = type(policy)(**make_fresh()).to(self.device)
@@ -94,7 +94,7 @@ class FollowTheLeader(OnlineLearner):
                 reset = getattr(module, "reset_parameters", None)
                 if callable(reset):
                     reset()
-        self.optimizer.state.clear()
+        optimizer.state.clear()
 
     def hyperparameters(self) -> dict[str, Any]:
         """The constructor arguments."""
@@ -184,15 +184,15 @@ class OnlineGradientDescent(OnlineLearner):
         self, dataset: AggregatedDataset, new_indices: np.ndarray, round_number: int
     ) -> dict[str, float]:
         """Gradient steps on the new round's samples, with the decayed step size."""
-        assert self.optimizer is not None
-        base_rates = [group["lr"] for group in self.optimizer.param_groups]
+        optimizer = self._optimizer()
+        base_rates = [group["lr"] for group in optimizer.param_groups]
         if self.decay:
-            for group, rate in zip(self.optimizer.param_groups, base_rates, strict=True):
+            for group, rate in zip(optimizer.param_groups, base_rates, strict=True):
                 group["lr"] = rate / np.sqrt(max(round_number, 1))
         try:
             loss = self._gradient_steps(dataset, new_indices, self.gradient_steps)
         finally:
-            for group, rate in zip(self.optimizer.param_groups, base_rates, strict=True):
+            for group, rate in zip(optimizer.param_groups, base_rates, strict=True):
                 group["lr"] = rate
         return {"train_loss": loss}
 

@@ -11,14 +11,14 @@ few cells the expert visits, so its mistakes take it to cells where it acts at r
 drifts away: the T^2 epsilon compounding of §4.1. DAgger, SEARN and SMILe train on the
 states their own policies reach.
 
-Every method gets the same expert labels (rounds x rollout_steps); SEARN (alpha 0.4)
+Every method gets the same expert labels (rounds x steps_per_round); SEARN (alpha 0.4)
 estimates the cost-to-go of the 3 actions by rollouts of its current policy over the next 20
 steps; SMILe mixes with alpha 0.3 (0.1, the reference's choice for Super Mario, needs more
 rounds than this budget gives: with 8 rounds it is barely above supervised). The
 table prints the mean return of the returned policy (100 deterministic episodes, 3 seeds)
 and the wall time per round, collection and update apart.
 
-    python benchmarks/compounding_errors.py [--seeds 3] [--rounds 8] [--rollout-steps 125]
+    python benchmarks/compounding_errors.py [--seeds 3] [--rounds 8] [--steps-per-round 125]
 """
 
 from __future__ import annotations
@@ -78,9 +78,9 @@ class DriftEnv(gym.Env):
         self.np_random.bit_generator.state = state[1]
 
 
-def make_trainer(name: str, seed: int, rollout_steps: int) -> Any:
+def make_trainer(name: str, seed: int, steps_per_round: int) -> Any:
     common = {
-        "rollout_steps": rollout_steps,
+        "steps_per_round": steps_per_round,
         "seed": seed,
         "n_eval_episodes": 0,
         "expert": EnvExpert(gym.spaces.Discrete(3)),
@@ -101,11 +101,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--rounds", type=int, default=8)
-    parser.add_argument("--rollout-steps", type=int, default=125)
+    parser.add_argument("--steps-per-round", type=int, default=125)
     args = parser.parse_args()
     torch.set_num_threads(1)
     gym.register(ENV_ID, entry_point=DriftEnv, max_episode_steps=200)
-    labels = args.rounds * args.rollout_steps
+    labels = args.rounds * args.steps_per_round
     expert_env = gym.make(ENV_ID)
     expert_env.reset(seed=0)
     expert_returns = []
@@ -119,12 +119,12 @@ def main() -> None:
             total, done = total + reward, terminated or truncated
         expert_returns.append(total)
     print(f"task {ENV_ID}: expert mean return {np.mean(expert_returns):.1f} / 200")
-    print(f"{labels} expert labels per method ({args.rounds} rounds x {args.rollout_steps})\n")
+    print(f"{labels} expert labels per method ({args.rounds} rounds x {args.steps_per_round})\n")
     print("method      return (mean +/- std over seeds)  collect s/round  update s/round")
     for name in ("Supervised", "DAgger", "SEARN", "SMILe"):
         returns, collect, update = [], [], []
         for seed in range(args.seeds):
-            model = make_trainer(name, seed, args.rollout_steps).learn(labels)
+            model = make_trainer(name, seed, args.steps_per_round).learn(labels)
             assert len(model.dataset) == labels
             env = gym.make(ENV_ID)
             env.reset(seed=10_000 + seed)

@@ -33,8 +33,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from dagger_gym.cli import make_run
 from dagger_gym.datasets import load_ocr
+from dagger_gym.runs import make_run
 from dagger_gym.zoo import load_hyperparams
 
 ENV_ID = "DaggerGym/Handwriting-v0"
@@ -57,7 +57,7 @@ def run_method(name: str, test_fold: int, rounds: int, chars_per_pass: int) -> l
     overrides = {
         "env_kwargs": {"history": history, "folds": train_folds},
         "eval_env_kwargs": {"history": history, "folds": [test_fold], "word_order": "sequential"},
-        "rollout_steps": chars_per_pass,
+        "steps_per_round": chars_per_pass,
         "n_timesteps": rounds * chars_per_pass,
     }
     model, n_timesteps, _ = make_run(algo, ENV_ID, variant, overrides, seed=test_fold)

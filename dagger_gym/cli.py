@@ -1,4 +1,4 @@
-"""``dagger-gym``: train from the zoo, evaluate, plot and list (like rl-baselines3-zoo's scripts).
+"""``dagger-gym``: train from the zoo, evaluate, plot, list, export (as rl-baselines3-zoo does).
 
 Examples::
 
@@ -7,131 +7,89 @@ Examples::
     dagger-gym eval --algo dagger --env CartPole-v1 --model logs/dagger/CartPole-v1_1
     dagger-gym plot logs/dagger/CartPole-v1_1 logs/bc/CartPole-v1_1 --output curves.png
     dagger-gym list
+    dagger-gym export logs/dagger/CartPole-v1_1 --format minari
+    dagger-gym data ocr letter.data -o ocr_letters.npz
+
+A mistake in the command (an unknown name, a value that does not parse, a run folder of another
+algorithm) is reported on one line, with exit code 2, as argparse reports its own.
 """
 
 from __future__ import annotations
 
 import argparse
-import difflib
-import platform
-import shlex
 import sys
-from importlib import metadata
+import warnings
+import zipfile
 from pathlib import Path
 from typing import Any
 
-import yaml
+from dagger_gym.runs import (
+    RunError,
+    check_env_id,
+    make_run,
+    next_run_dir,
+    read_run_config,
+    trainer_class,
+    write_run_files,
+)
+from dagger_gym.zoo import ZooError
 
-__all__ = ["main"]
+# make_run is re-exported for scripts written when it lived here (benchmarks/figure12_*.py).
+__all__ = ["build_parser", "main", "make_run"]
+
+_FLAG_KEYS = {
+    "seed": "--seed",
+    "n_timesteps": "--n-timesteps",
+    "env": "--env",
+    "env_id": "--env",
+    "algo": "--algo",
+    "variant": "--variant",
+    "verbose": "--verbose",
+    "conf": "--conf",
+    "conf_file": "--conf",
+    "log_folder": "--log-folder",
+    "checkpoint_dir": "--log-folder",
+    "threads": "--threads",
+    "progress_bar": "--progress-bar",
+}
+"""Keys ``--hyperparams`` must not set: the command line's flags (or the run folder) set them."""
 
 
-def _algos() -> dict[str, Any]:
-    from dagger_gym.trainers import ALGOS
-
-    return ALGOS
+class CommandError(Exception):
+    """A mistake in the command line, reported on one line with exit code 2."""
 
 
-def _trainer(algo: str) -> Any:
-    algos = _algos()
-    if algo not in algos:
-        close = difflib.get_close_matches(algo, list(algos), n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
-        raise SystemExit(f"error: unknown algorithm {algo!r}.{hint} Known: {sorted(algos)}.")
-    return algos[algo]
-
-
-def _check_env_id(env_id: str) -> None:
-    import gymnasium as gym
-
-    import dagger_gym  # noqa: F401  (registers the DaggerGym ids)
-
+def _positive_int(text: str) -> int:
     try:
-        gym.spec(env_id)
-    except gym.error.Error as error:
-        close = difflib.get_close_matches(env_id, list(gym.registry), n=3, cutoff=0.6)
-        hint = f" Did you mean {', '.join(map(repr, close))}?" if close else ""
-        raise SystemExit(f"error: unknown env id {env_id!r}.{hint} ({error})") from None
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
 
 
-def _run_dir(log_folder: Path, algo: str, env_id: str, variant: str | None = None) -> Path:
-    base = log_folder / algo
-    stem = env_id.replace("/", "-").replace(":", "-") + (f"@{variant}" if variant else "")
-    index = 1
-    while (base / f"{stem}_{index}").exists():
-        index += 1
-    return base / f"{stem}_{index}"
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
+    return value
 
 
-def _versions() -> dict[str, str]:
-    versions = {"python": platform.python_version()}
-    for package in ("dagger-gym", "gymnasium", "stable-baselines3", "torch", "numpy"):
-        try:
-            versions[package] = metadata.version(package)
-        except metadata.PackageNotFoundError:
-            versions[package] = "not installed"
-    return versions
+def _overrides(pairs: list[str]) -> dict[str, Any]:
+    from dagger_gym.zoo import parse_overrides
 
-
-def _make_training_env(trainer: Any, env_id: str, n_envs: int, env_kwargs: dict[str, Any]) -> Any:
-    from stable_baselines3.common.env_util import make_vec_env
-
-    from dagger_gym.experts import expert_for
-
-    expert = expert_for(env_id, **env_kwargs)
-    env = make_vec_env(
-        env_id,
-        n_envs=n_envs,
-        env_kwargs=env_kwargs,
-        wrapper_class=trainer.wrap_training_env,
-        wrapper_kwargs={"expert": expert},
-    )
-    return env, expert
-
-
-def make_run(
-    algo: str,
-    env_id: str,
-    variant: str | None = None,
-    overrides: dict[str, Any] | None = None,
-    seed: int = 0,
-    verbose: int = 0,
-    conf_file: str | None = None,
-    **trainer_kwargs: Any,
-) -> tuple[Any, int, dict[str, Any]]:
-    """Build a trainer from the zoo, as ``dagger-gym train`` does.
-
-    Args:
-        algo: Algorithm name.
-        env_id: The task.
-        variant: A zoo variant (``ENV_ID@VARIANT``).
-        overrides: Hyperparameters that win over the zoo's.
-        seed: The seed.
-        verbose: Verbosity of the trainer.
-        conf_file: A YAML file to use instead of the shipped zoo file.
-        **trainer_kwargs: Extra constructor arguments (``checkpoint_dir``, ...).
-
-    Returns:
-        The trainer, the number of timesteps to learn, and the resolved hyperparameters.
-
-    Raises:
-        SystemExit: For an unknown algorithm or env id (naming the closest).
-        dagger_gym.zoo.ZooError: For unknown zoo keys or variants.
-    """
-    from dagger_gym.zoo import load_hyperparams
-
-    trainer = _trainer(algo)
-    _check_env_id(env_id)
-    params = load_hyperparams(algo, env_id, trainer, conf_file, overrides, variant)
-    resolved = dict(params)
-    n_timesteps = int(params.pop("n_timesteps", 10_000))
-    policy = params.pop("policy", "MlpPolicy")
-    env_kwargs = params.pop("env_kwargs", None) or {}
-    n_envs = int(params.pop("n_envs", 1))
-    env, expert = _make_training_env(trainer, env_id, n_envs, env_kwargs)
-    model = trainer(
-        policy, env, expert=expert, seed=seed, verbose=verbose, **params, **trainer_kwargs
-    )
-    return model, n_timesteps, resolved
+    overrides = parse_overrides(pairs)
+    for key in overrides:
+        if key in _FLAG_KEYS:
+            flag = _FLAG_KEYS[key]
+            raise CommandError(
+                f"--hyperparams cannot set {key!r}: the command line sets it; use {flag} instead."
+            )
+    return overrides
 
 
 def train(args: argparse.Namespace) -> Path:
@@ -140,34 +98,27 @@ def train(args: argparse.Namespace) -> Path:
     from stable_baselines3.common.logger import configure
 
     from dagger_gym.plotting import plot_runs
-    from dagger_gym.zoo import ZooError, parse_overrides
 
+    overrides = _overrides(args.hyperparams or [])
+    if args.n_timesteps is not None:
+        overrides["n_timesteps"] = args.n_timesteps
     if args.threads:
         torch.set_num_threads(args.threads)
-    overrides = parse_overrides(args.hyperparams or [])
-    if args.n_timesteps:
-        overrides["n_timesteps"] = args.n_timesteps
-    run_dir = _run_dir(Path(args.log_folder), args.algo, args.env, args.variant)
-    try:
-        model, n_timesteps, resolved = make_run(
-            args.algo,
-            args.env,
-            args.variant,
-            overrides,
-            args.seed,
-            args.verbose,
-            args.conf,
-            checkpoint_dir=run_dir,
-        )
-    except ZooError as error:
-        raise SystemExit(f"error: {error}") from None
-    run_dir.mkdir(parents=True)
+    run_dir = next_run_dir(args.log_folder, args.algo, args.env, args.variant)
+    model, n_timesteps, resolved = make_run(
+        args.algo,
+        args.env,
+        args.variant,
+        overrides,
+        args.seed,
+        args.verbose,
+        args.conf,
+        checkpoint_dir=run_dir,
+    )
     resolved.update(
         {"seed": args.seed, "algo": args.algo, "env": args.env, "variant": args.variant}
     )
-    (run_dir / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=True))
-    (run_dir / "command.txt").write_text(shlex.join(["dagger-gym", *sys.argv[1:]]) + "\n")
-    (run_dir / "versions.yml").write_text(yaml.safe_dump(_versions(), sort_keys=True))
+    write_run_files(run_dir, resolved, ["dagger-gym", *args.argv])
     model.set_logger(configure(str(run_dir), ["stdout", "csv", "tensorboard"]))
     model.learn(n_timesteps, progress_bar=args.progress_bar)
     model.save(run_dir / "model.zip")
@@ -185,30 +136,57 @@ def _has_column(run_dir: Path, column: str) -> bool:
         return column in handle.readline().strip().split(",")
 
 
+def _check_same_run(run_dir: Path, config: dict[str, Any], algo: str, env_id: str) -> None:
+    trained = {"--algo": config.get("algo"), "--env": config.get("env")}
+    given = {"--algo": algo, "--env": env_id}
+    wrong = [flag for flag in trained if trained[flag] is not None and trained[flag] != given[flag]]
+    if wrong:
+        was = " ".join(f"{flag} {trained[flag]}" for flag in trained if trained[flag] is not None)
+        gave = " ".join(f"{flag} {given[flag]}" for flag in wrong)
+        raise CommandError(f"{run_dir} was trained with {was}, not {gave}; pass {was}.")
+
+
+def _load_model(trainer: Any, path: Path) -> Any:
+    try:
+        return trainer.load(path)
+    except (ValueError, EOFError, zipfile.BadZipFile) as error:
+        # A damaged or foreign file: SB3 and dagger-gym's checks raise ValueError subclasses.
+        message = str(error).replace("\n", " ")
+        raise CommandError(f"cannot load the model {path}: {message}") from error
+
+
 def evaluate(args: argparse.Namespace) -> tuple[float, float]:
     """Evaluate a saved model on its task; prints and returns the mean and std of the return."""
     import gymnasium as gym
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.monitor import Monitor
 
-    trainer = _trainer(args.algo)
-    _check_env_id(args.env)
+    trainer = trainer_class(args.algo)
+    check_env_id(args.env)
     path = Path(args.model)
-    env_kwargs: dict[str, Any] = {}
+    # A model.zip inside a run folder is checked against that run; elsewhere there is no record.
+    in_run = (path.parent / "command.txt").is_file() and (path.parent / "config.yml").is_file()
+    run_dir = path if path.is_dir() else path.parent if in_run else None
+    config = read_run_config(run_dir) if run_dir is not None else {}
+    if run_dir is not None and config:
+        _check_same_run(run_dir, config, args.algo, args.env)
+    # The run's evaluation setting (held-out folds) over its training one.
+    env_kwargs = {**(config.get("env_kwargs") or {}), **(config.get("eval_env_kwargs") or {})}
     if path.is_dir():
-        config = path / "config.yml"
-        if config.exists():
-            # The run's evaluation setting (held-out folds) over its training one.
-            content = yaml.safe_load(config.read_text()) or {}
-            env_kwargs = {
-                **(content.get("env_kwargs") or {}),
-                **(content.get("eval_env_kwargs") or {}),
-            }
         path = path / "model.zip"
-    if not path.exists():
-        raise SystemExit(f"error: no model at {path}; give a run folder or a model.zip.")
-    env = Monitor(gym.make(args.env, **env_kwargs))
-    model = trainer.load(path)
+    if not path.is_file():
+        raise CommandError(f"no model at {path}; give a run folder or a model.zip.")
+    model = _load_model(trainer, path)
+    try:
+        env = Monitor(gym.make(args.env, **env_kwargs))
+    except (FileNotFoundError, TypeError, ValueError) as error:  # the task's data, its arguments
+        raise CommandError(f"cannot make {args.env} with {env_kwargs}: {error}") from error
+    trained_shape = getattr(model.observation_space, "shape", None)
+    if trained_shape != env.observation_space.shape:
+        raise CommandError(
+            f"the model {path} sees observations of shape {trained_shape}, but {args.env} gives "
+            f"{env.observation_space.shape}: evaluate it on the task it was trained on."
+        )
     env.reset(seed=args.seed)
     mean, std = evaluate_policy(model, env, n_eval_episodes=args.n_episodes, deterministic=True)
     print(
@@ -223,34 +201,97 @@ def plot(args: argparse.Namespace) -> Path:
     from dagger_gym.plotting import plot_runs
 
     names = args.names.split(",") if args.names else [_run_name(Path(r)) for r in args.runs]
-    output = plot_runs(args.runs, args.output, metric=args.metric, names=names, title=args.title)
+    if len(names) != len(args.runs):
+        raise CommandError(
+            f"--names gives {len(names)} name(s) for {len(args.runs)} run(s): give one per run, "
+            "comma-separated, or leave --names out."
+        )
+    try:
+        output = plot_runs(args.runs, args.output, args.metric, names=names, title=args.title)
+    except FileNotFoundError as error:
+        raise CommandError(str(error)) from error
+    except KeyError as error:
+        raise CommandError(str(error.args[0])) from error
     print(f"Wrote {output}")
     return output
 
 
 def _run_name(run_dir: Path) -> str:
-    config = run_dir / "config.yml"
-    if config.exists():
-        content = yaml.safe_load(config.read_text()) or {}
-        return f"{content.get('algo', run_dir.parent.name)} ({run_dir.name})"
-    return run_dir.name
+    config = read_run_config(run_dir)
+    return f"{config.get('algo', run_dir.parent.name)} ({run_dir.name})" if config else run_dir.name
 
 
 def list_tasks(args: argparse.Namespace) -> None:
-    """Print the algorithms, the zoo's env ids per algorithm, and the tasks with experts."""
-    from dagger_gym.experts import shipped_expert_ids
+    """Print the algorithms, the zoo's env ids per algorithm, and every task with an expert."""
+    from dagger_gym.experts import shipped_experts
+    from dagger_gym.trainers import ALGOS
     from dagger_gym.zoo import available_algos, read_zoo
 
-    print("algorithms:", ", ".join(sorted(_algos())))
+    print("algorithms:", ", ".join(sorted(ALGOS)))
     for algo in available_algos():
         ids = [key for key in read_zoo(algo) if key != "default"]
         print(f"zoo/{algo}.yml:", ", ".join(ids))
-    import gymnasium as gym
+    print("tasks with an expert:")
+    for env_id, description in shipped_experts().items():
+        print(f"  {env_id}: {description}")
 
-    import dagger_gym  # noqa: F401
 
-    own = sorted(i for i in gym.registry if i.startswith("DaggerGym/"))
-    print("tasks with an expert:", ", ".join([*shipped_expert_ids(), *own]))
+def convert_ocr(args: argparse.Namespace) -> Path:
+    """Convert ``letter.data`` into the ``ocr_letters.npz`` the handwriting env reads."""
+    from dagger_gym.datasets import ENV_VAR, OCR_CONTENT_SHA256, content_digest, convert_letter_data
+
+    try:
+        path, data = convert_letter_data(args.source, args.output)
+    except (FileNotFoundError, ValueError) as error:
+        raise CommandError(str(error)) from error
+    folds = sorted(set(data.folds.tolist()))
+    print(f"Wrote {path}: {data.n_words} words, {data.n_chars} characters, folds {folds}.")
+    if content_digest(data) == OCR_CONTENT_SHA256:
+        print("Its arrays are the reference data's (the handwriting env accepts the file).")
+    else:
+        print(
+            "Its arrays differ from the reference data's: read it with "
+            "dagger_gym.datasets.load_ocr(path, verify_checksum=False)."
+        )
+    print(f"Use it with: export {ENV_VAR}={path.resolve()}")
+    return path
+
+
+def export(args: argparse.Namespace) -> str:
+    """Export a run folder's aggregated dataset (``dataset.npz``) as a Minari dataset."""
+    from dagger_gym.data import AggregatedDataset
+
+    run_dir = Path(args.run)
+    dataset_path = run_dir / "dataset.npz"
+    if not dataset_path.is_file():
+        raise CommandError(f"no dataset.npz in {run_dir}: give a run folder of `dagger-gym train`.")
+    config = read_run_config(run_dir)
+    env_id = config.get("env")
+    if not env_id:
+        raise CommandError(f"{run_dir} has no config.yml or command.txt naming its env.")
+    try:
+        dataset = AggregatedDataset.load(dataset_path)
+    except (ValueError, EOFError, zipfile.BadZipFile) as error:
+        raise CommandError(f"cannot read {dataset_path}: {error}") from error
+    dataset_id = args.dataset_id or _default_dataset_id(env_id, config)
+    algorithm = f"dagger-gym {config.get('algo', 'run')} ({run_dir.name})"
+    try:
+        with warnings.catch_warnings():
+            # Minari asks for an author and a code permalink, which a run folder cannot know.
+            warnings.filterwarnings("ignore", message=r".*is set to None", category=UserWarning)
+            dataset.to_minari(dataset_id, env_id=env_id, algorithm_name=algorithm)
+    except ImportError as error:
+        raise CommandError(f"{error} (Minari export needs `pip install minari`).") from error
+    except ValueError as error:
+        raise CommandError(f"cannot export {dataset_path} as {dataset_id!r}: {error}") from error
+    print(f"Exported {dataset_path} ({len(dataset)} samples) as the Minari dataset {dataset_id}")
+    return dataset_id
+
+
+def _default_dataset_id(env_id: str, config: dict[str, Any]) -> str:
+    env_name = env_id.split(":", 1)[-1]
+    variant = f"-{config['variant']}" if config.get("variant") else ""
+    return f"dagger_gym/{env_name}/{config.get('algo', 'run')}{variant}-v0"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -267,10 +308,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--hyperparams", nargs="*", metavar="KEY=VALUE", help="override zoo hyperparameters"
     )
     train_parser.add_argument("--seed", type=int, default=0)
-    train_parser.add_argument("--n-timesteps", type=int, help="env steps to collect (zoo default)")
+    train_parser.add_argument(
+        "--n-timesteps", type=_positive_int, help="env steps to collect (zoo default)"
+    )
     train_parser.add_argument("--log-folder", default="logs", help="where run folders go")
     train_parser.add_argument(
-        "--threads", type=int, default=1, help="torch threads (0: torch's default)"
+        "--threads", type=_non_negative_int, default=1, help="torch threads (0: torch's default)"
     )
     train_parser.add_argument("--verbose", type=int, default=1)
     train_parser.add_argument("--progress-bar", action="store_true")
@@ -280,7 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
     eval_parser.add_argument("--algo", required=True)
     eval_parser.add_argument("--env", required=True)
     eval_parser.add_argument("--model", required=True, help="a run folder or a model.zip")
-    eval_parser.add_argument("--n-episodes", type=int, default=20)
+    eval_parser.add_argument("--n-episodes", type=_positive_int, default=20)
     eval_parser.add_argument("--seed", type=int, default=0)
     eval_parser.set_defaults(handler=evaluate)
 
@@ -288,19 +331,47 @@ def build_parser() -> argparse.ArgumentParser:
     plot_parser.add_argument("runs", nargs="+", help="run folders")
     plot_parser.add_argument("--output", default="learning_curves.png")
     plot_parser.add_argument("--metric", default="eval/mean_reward")
-    plot_parser.add_argument("--names", help="comma-separated legend names")
+    plot_parser.add_argument("--names", help="comma-separated legend names, one per run")
     plot_parser.add_argument("--title")
     plot_parser.set_defaults(handler=plot)
 
     list_parser = commands.add_parser("list", help="list algorithms, zoo entries and tasks")
     list_parser.set_defaults(handler=list_tasks)
+
+    export_parser = commands.add_parser("export", help="export a run's dataset (Minari)")
+    export_parser.add_argument("run", help="a run folder (holding dataset.npz and config.yml)")
+    export_parser.add_argument("--format", choices=["minari"], default="minari")
+    export_parser.add_argument(
+        "--dataset-id", help="the Minari id (default: dagger_gym/<env>/<algo>-v0)"
+    )
+    export_parser.set_defaults(handler=export)
+
+    data_parser = commands.add_parser("data", help="prepare the data of dagger-gym's tasks")
+    sources = data_parser.add_subparsers(dest="data_set", required=True)
+    ocr_parser = sources.add_parser(
+        "ocr", help="convert the OCR handwriting data (letter.data) to ocr_letters.npz"
+    )
+    ocr_parser.add_argument("source", help="letter.data (Taskar, Guestrin & Koller, 2003)")
+    ocr_parser.add_argument("-o", "--output", default="ocr_letters.npz", help="the .npz to write")
+    ocr_parser.set_defaults(handler=convert_ocr)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``dagger-gym`` command."""
+    """Entry point of the ``dagger-gym`` command.
+
+    Returns:
+        0 on success, 2 for a mistake in the command (printed on one line to stderr).
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
-    args.handler(args)
+    args.argv = argv
+    try:
+        args.handler(args)
+    except (CommandError, RunError, ZooError) as error:
+        message = " ".join(str(error).split())
+        print(f"dagger-gym {args.command}: error: {message}", file=sys.stderr)
+        return 2
     return 0
 
 

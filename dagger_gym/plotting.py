@@ -69,7 +69,14 @@ def plot_runs(
 
     Returns:
         The path written.
+
+    Raises:
+        ValueError: If ``names`` does not hold one name per run.
+        FileNotFoundError: If a run has no ``progress.csv``.
+        KeyError: If a run's ``progress.csv`` lacks ``metric``.
     """
+    if names is not None and len(names) != len(run_dirs):
+        raise ValueError(f"{len(names)} name(s) for {len(run_dirs)} run(s); give one per run.")
     import matplotlib
 
     matplotlib.use("Agg")

@@ -26,7 +26,7 @@ def test_train_writes_the_whole_run_folder_then_eval_and_plot_read_it(tmp_path):
         "--log-folder",
         str(tmp_path),
         "--hyperparams",
-        "rollout_steps=100",
+        "steps_per_round=100",
         "n_eval_episodes=2",
         "learner_kwargs={gradient_steps: 20}",
     )
@@ -44,7 +44,7 @@ def test_train_writes_the_whole_run_folder_then_eval_and_plot_read_it(tmp_path):
         assert (run / name).is_file() and (run / name).stat().st_size > 0, name
     assert list(run.glob("events.out.tfevents.*"))
     config = yaml.safe_load((run / "config.yml").read_text())
-    assert config["rollout_steps"] == 100 and config["seed"] == 3 and config["n_timesteps"] == 300
+    assert config["steps_per_round"] == 100 and config["seed"] == 3 and config["n_timesteps"] == 300
     assert "--n-timesteps 300" in (run / "command.txt").read_text()
     assert "stable-baselines3" in yaml.safe_load((run / "versions.yml").read_text())
     with open(run / "progress.csv", newline="") as handle:
@@ -69,7 +69,7 @@ def test_train_writes_the_whole_run_folder_then_eval_and_plot_read_it(tmp_path):
         "--log-folder",
         str(tmp_path),
         "--hyperparams",
-        "rollout_steps=100",
+        "steps_per_round=100",
         "n_eval_episodes=2",
         "learner_kwargs={gradient_steps: 20}",
     )
@@ -82,17 +82,57 @@ def test_train_writes_the_whole_run_folder_then_eval_and_plot_read_it(tmp_path):
     assert output.read_bytes()[:4] == b"\x89PNG"
 
 
-def test_list_names_algorithms_and_tasks():
+def test_list_names_algorithms_and_every_shipped_expert():
+    from dagger_gym.experts import shipped_experts
+
     result = run_cli("list")
     assert result.returncode == 0, result.stderr
-    assert "dagger" in result.stdout and "bc" in result.stdout and "CartPole-v1" in result.stdout
+    assert "dagger" in result.stdout and "bc" in result.stdout
+    lines = result.stdout.splitlines()
+    for env_id, description in shipped_experts().items():
+        assert f"  {env_id}: {description}" in lines, env_id
+
+
+def test_export_writes_a_minari_dataset(tmp_path, monkeypatch):
+    pytest.importorskip("minari")
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
+    from dagger_gym.cli import main
+
+    argv = [
+        "train",
+        "--algo",
+        "bc",
+        "--env",
+        "CartPole-v1",
+        "--n-timesteps",
+        "60",
+        "--verbose",
+        "0",
+    ]
+    overrides = ["steps_per_round=30", "n_eval_episodes=1", "learner_kwargs={gradient_steps: 2}"]
+    assert main([*argv, "--log-folder", str(tmp_path), "--hyperparams", *overrides]) == 0
+    run = tmp_path / "bc" / "CartPole-v1_1"
+    result = run_cli("export", str(run), "--format", "minari")
+    assert result.returncode == 0, result.stderr
+    assert "dagger_gym/CartPole-v1/bc-v0" in result.stdout
+
+    import minari
+
+    exported = minari.load_dataset("dagger_gym/CartPole-v1/bc-v0")
+    assert exported.total_steps == 60 and exported.env_spec.id == "CartPole-v1"
+    result = run_cli("export", str(run), "--dataset-id", "mine/cartpole-v2")
+    assert result.returncode == 0, result.stderr
+    assert minari.load_dataset("mine/cartpole-v2").total_steps == 60
+    again = run_cli("export", str(run), "--dataset-id", "mine/cartpole-v2")  # exists already
+    assert again.returncode == 2 and "Traceback" not in again.stderr, again.stderr
+    assert "mine/cartpole-v2" in again.stderr
 
 
 @pytest.mark.parametrize("algo", sorted(ALGOS))
 def test_every_trainer_is_reachable_from_the_cli(tmp_path, algo):
     from dagger_gym.cli import main
 
-    overrides = ["n_eval_episodes=1", "learner_kwargs={gradient_steps: 5}", "rollout_steps=50"]
+    overrides = ["n_eval_episodes=1", "learner_kwargs={gradient_steps: 5}", "steps_per_round=50"]
     if algo == "forward":
         overrides.append("steps_per_policy=250")
     argv = ["train", "--algo", algo, "--env", "CartPole-v1", "--n-timesteps", "100"]

@@ -46,7 +46,7 @@ def test_subproc_labels_match_the_expert_across_episode_ends(cartpole_expert):
             "MlpPolicy",
             env,
             expert=cartpole_expert,
-            rollout_steps=800,
+            steps_per_round=800,
             beta_schedule=0.5,
             seed=1,
             **FAST,
@@ -72,7 +72,7 @@ def test_beta_zero_and_one_decide_who_acts(cartpole_expert, beta):
         env,
         expert=cartpole_expert,
         beta_schedule=beta,
-        rollout_steps=300,
+        steps_per_round=300,
         seed=0,
         **FAST,
     )
@@ -100,7 +100,7 @@ def test_executed_fraction_matches_beta(cartpole_expert):
         expert=cartpole_expert,
         beta_schedule=0.3,
         n_envs=2,
-        rollout_steps=4000,
+        steps_per_round=4000,
         seed=3,
         **FAST,
     )
@@ -115,7 +115,7 @@ def test_exponential_schedule_and_round_metrics_are_logged(tmp_path, cartpole_ex
         "CartPole-v1",
         expert=cartpole_expert,
         beta_schedule="exponential:0.5",
-        rollout_steps=200,
+        steps_per_round=200,
         seed=0,
         **FAST,
     )
@@ -143,7 +143,7 @@ def test_same_seed_same_dataset_and_parameters(cartpole_expert):
             "CartPole-v1",
             expert=cartpole_expert,
             beta_schedule=0.5,
-            rollout_steps=300,
+            steps_per_round=300,
             seed=7,
             **FAST,
         )
@@ -161,7 +161,7 @@ def test_same_seed_same_dataset_and_parameters(cartpole_expert):
         "CartPole-v1",
         expert=cartpole_expert,
         beta_schedule=0.5,
-        rollout_steps=300,
+        steps_per_round=300,
         seed=8,
         **FAST,
     ).learn(600)
@@ -174,7 +174,7 @@ def test_save_load_predicts_identically_and_resumes(tmp_path, cartpole_expert):
         "CartPole-v1",
         expert=cartpole_expert,
         beta_schedule="exponential:0.5",
-        rollout_steps=200,
+        steps_per_round=200,
         seed=0,
         **FAST,
     )
@@ -223,7 +223,7 @@ def test_a_run_killed_mid_round_resumes_from_the_last_complete_round(tmp_path, c
         "MlpPolicy",
         "CartPole-v1",
         expert=cartpole_expert,
-        rollout_steps=200,
+        steps_per_round=200,
         checkpoint_dir=tmp_path,
         seed=0,
         **FAST,
@@ -252,7 +252,7 @@ def test_sb3_callbacks_run_inside_learn(tmp_path, cartpole_expert):
         save_freq=100, save_path=str(tmp_path / "ckpt"), name_prefix="dagger"
     )
     model = DAgger(
-        "MlpPolicy", "CartPole-v1", expert=cartpole_expert, rollout_steps=200, seed=0, **FAST
+        "MlpPolicy", "CartPole-v1", expert=cartpole_expert, steps_per_round=200, seed=0, **FAST
     )
     model.learn(1000, callback=[checkpoint, eval_callback])
     assert eval_callback.n_calls == 150 and (tmp_path / "evaluations.npz").exists()
@@ -268,7 +268,7 @@ def test_a_callback_returning_false_stops_training(cartpole_expert):
             return self.n_calls < 30
 
     model = DAgger(
-        "MlpPolicy", "CartPole-v1", expert=cartpole_expert, rollout_steps=200, seed=0, **FAST
+        "MlpPolicy", "CartPole-v1", expert=cartpole_expert, steps_per_round=200, seed=0, **FAST
     )
     assert model.learn(1000, callback=StopAt()) is model
     assert model.num_timesteps == 30 and len(model.dataset) == 30
@@ -276,7 +276,7 @@ def test_a_callback_returning_false_stops_training(cartpole_expert):
 
 def test_progress_bar_and_evaluate_policy(cartpole_expert):
     model = DAgger(
-        "MlpPolicy", "CartPole-v1", expert=cartpole_expert, rollout_steps=100, seed=0, **FAST
+        "MlpPolicy", "CartPole-v1", expert=cartpole_expert, steps_per_round=100, seed=0, **FAST
     )
     model.learn(200, progress_bar=True)
     mean, _ = evaluate_policy(model, gym.make("CartPole-v1"), n_eval_episodes=2)
@@ -290,7 +290,7 @@ def test_main_process_labelling_for_unwrapped_vec_envs(cartpole_expert):
         env,
         expert=cartpole_expert,
         beta_schedule=0.5,
-        rollout_steps=300,
+        steps_per_round=300,
         seed=0,
         **FAST,
     )
@@ -302,7 +302,7 @@ def test_main_process_labelling_for_unwrapped_vec_envs(cartpole_expert):
 
 def test_bc_fits_from_a_given_dataset(cartpole_expert):
     collector = BC(
-        "MlpPolicy", "CartPole-v1", expert=cartpole_expert, rollout_steps=1000, seed=0, **FAST
+        "MlpPolicy", "CartPole-v1", expert=cartpole_expert, steps_per_round=1000, seed=0, **FAST
     )
     collector.learn(1000)
     student = BC(

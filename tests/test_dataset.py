@@ -126,3 +126,67 @@ def test_truncate_to_round_and_round_indices():
     np.testing.assert_array_equal(dataset.round_indices(2), np.arange(10, 30))
     dataset.truncate_to_round(2)
     assert len(dataset) == 30 and dataset.n_rounds == 2
+
+
+_WRITER = """
+import sys
+import gymnasium as gym
+import numpy as np
+from dagger_gym.data import AggregatedDataset
+
+
+def variant(writer, iteration):
+    # Each (writer, iteration) writes a dataset of its own length and values.
+    n = 50 + 7 * writer + iteration % 5
+    dataset = AggregatedDataset(gym.spaces.Box(-1e6, 1e6, (64,)), gym.spaces.Discrete(1000))
+    dataset.extend(
+        np.full((n, 64), 1000 * writer + iteration, dtype=np.float32),
+        np.full(n, iteration % 1000),
+        round_number=1 + writer,
+        episodes=np.arange(n),
+        steps=np.zeros(n),
+    )
+    return dataset
+
+
+if __name__ == "__main__":
+    path, writer, iterations = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+    for iteration in range(iterations):
+        variant(writer, iteration).save(path)
+"""
+
+
+def test_concurrent_writers_never_corrupt_the_file(tmp_path):
+    import importlib.util
+    import subprocess
+    import sys
+
+    script = tmp_path / "writer.py"
+    script.write_text(_WRITER)
+    spec = importlib.util.spec_from_file_location("writer", script)
+    writer_module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(writer_module)
+    path = tmp_path / "shared.npz"
+    iterations = 40
+    writers = [
+        subprocess.Popen([sys.executable, str(script), str(path), str(w), str(iterations)])
+        for w in (0, 1)
+    ]
+    reads = 0
+    # Read while both write: every read must see one whole dataset (the rename is atomic).
+    while any(w.poll() is None for w in writers):
+        if path.exists():
+            loaded = AggregatedDataset.load(path)
+            value = int(loaded.observations[0, 0])
+            writer, iteration = divmod(value, 1000)
+            assert np.all(loaded.observations == value) and writer in (0, 1)
+            assert len(loaded) == len(writer_module.variant(writer, iteration))
+            reads += 1
+    assert [w.wait() for w in writers] == [0, 0]
+    loaded = AggregatedDataset.load(path)
+    writer, iteration = divmod(int(loaded.observations[0, 0]), 1000)
+    expected = writer_module.variant(writer, iteration)
+    assert iteration == iterations - 1  # the last write of one of the writers won
+    for name in ("observations", "actions", "rounds", "episodes", "steps", "weights"):
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(expected, name))
+    assert not list(tmp_path.glob(".shared.npz.*")), "temporary files were left behind"

@@ -44,20 +44,20 @@ def test_a_failing_expert_mid_run_keeps_the_collected_rounds(tmp_path):
         "MlpPolicy",
         "CartPole-v1",
         expert=expert,
-        rollout_steps=200,
+        steps_per_round=200,
         n_eval_episodes=0,
         checkpoint_dir=tmp_path,
         learner_kwargs={"gradient_steps": 10},
     )
-    with pytest.raises(RuntimeError, match="expert crashed"):
+    with pytest.raises(ExpertError, match=r"(?s)CallableExpert.*RuntimeError: expert crashed"):
         model.learn(1000)
     resumed = DAgger.resume(tmp_path, env=gym.make("CartPole-v1"), expert=good)
     assert resumed.dataset.n_rounds == 2 and len(resumed.dataset) == 400
 
 
 def test_a_round_size_of_zero_is_refused():
-    with pytest.raises(ValueError, match="rollout_steps .* at least 1"):
-        DAgger("MlpPolicy", "CartPole-v1", rollout_steps=0)
+    with pytest.raises(ValueError, match="steps_per_round .* at least 1"):
+        DAgger("MlpPolicy", "CartPole-v1", steps_per_round=0)
 
 
 def test_unknown_schedule_names_the_closest():
@@ -68,7 +68,7 @@ def test_unknown_schedule_names_the_closest():
 
 
 def test_unknown_zoo_key_names_the_closest():
-    with pytest.raises(ZooError, match="Did you mean 'rollout_steps'"):
+    with pytest.raises(ZooError, match="Did you mean 'steps_per_round'"):
         load_hyperparams("dagger", "CartPole-v1", DAgger, overrides={"rolout_steps": 10})
 
 
@@ -102,4 +102,4 @@ def test_cli_unknown_algorithm_and_env_name_the_closest(tmp_path):
         "--hyperparams",
         "rolout_steps=5",
     )
-    assert result.returncode != 0 and "Did you mean 'rollout_steps'" in result.stderr
+    assert result.returncode != 0 and "Did you mean 'steps_per_round'" in result.stderr

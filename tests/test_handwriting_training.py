@@ -49,7 +49,7 @@ def test_dagger_reports_character_accuracy_on_the_held_out_fold():
         expert=expert,
         policy_kwargs={"loss": "hinge"},
         learner=ConvexFTL(max_iter=50),
-        rollout_steps=600,
+        steps_per_round=600,
         n_eval_episodes="all",
         eval_env_kwargs=TEST,
         return_best=False,
@@ -67,7 +67,7 @@ def test_dagger_reports_character_accuracy_on_the_held_out_fold():
 
 def test_dagger_trains_on_its_own_mistakes_and_supervised_on_true_letters():
     expert = expert_for("DaggerGym/Handwriting-v0", synthetic=True)
-    kwargs = dict(policy_kwargs={"loss": "hinge"}, rollout_steps=400, n_eval_episodes=0, seed=0)
+    kwargs = dict(policy_kwargs={"loss": "hinge"}, steps_per_round=400, n_eval_episodes=0, seed=0)
     bc = BC(
         LinearPolicy, gym.make("DaggerGym/Handwriting-v0", **TRAIN), expert=expert, **kwargs
     ).learn(800)
@@ -100,7 +100,7 @@ def test_cli_trains_handwriting_and_logs_character_accuracy(tmp_path):
         "--log-folder",
         str(tmp_path),
         "--hyperparams",
-        "rollout_steps=400",
+        "steps_per_round=400",
         "env_kwargs={synthetic: true, history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}",
         "eval_env_kwargs={synthetic: true, history: 1, folds: [9], word_order: sequential}",
     )

@@ -132,6 +132,22 @@ def test_mean_loss_is_the_mixtures_expected_loss():
     assert np.isnan(hedge.mean_loss(dataset, np.arange(0)))
 
 
+def test_sample_losses_are_the_mixtures_expected_loss_on_each_sample():
+    rules = _rules()
+    hedge = Hedge(rules, eta=1.0)
+    _run(hedge, rules, n_rounds=2)
+    dataset, rng = _dataset(), np.random.default_rng(6)
+    new = _add_round(dataset, rules[1], 1, rng)
+    indices = new[::-1][:50]  # any order: the losses come back in it
+    losses = hedge.sample_losses(dataset, indices)
+    obs = torch.as_tensor(dataset.observations[indices])
+    actions = torch.as_tensor(dataset.actions[indices])
+    per_rule = np.stack([rule.imitation_loss(obs, actions).numpy() for rule in rules])
+    np.testing.assert_allclose(losses, hedge.weights @ per_rule)
+    assert len(set(np.round(losses, 6))) > 1, "the rules should disagree on some samples"
+    assert hedge.mean_loss(dataset, indices) == pytest.approx(losses.mean())
+
+
 def test_hedge_drives_the_real_mixture_policy():
     mixture_module = pytest.importorskip("dagger_gym.policies.mixture")
     from dagger_gym.policies.linear import LinearPolicy

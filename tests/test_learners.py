@@ -2,11 +2,26 @@
 
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from stable_baselines3.common.policies import ActorCriticPolicy
+from torch import nn
 
-from dagger_gym.learners import FTRL, LEARNERS, FollowTheLeader, OnlineGradientDescent, WarmStartFTL
+from dagger_gym.data import AggregatedDataset
+from dagger_gym.learners import (
+    FTRL,
+    LEARNERS,
+    ConvexFTL,
+    FollowTheLeader,
+    OnlineGradientDescent,
+    WarmStartFTL,
+    batch_to_torch,
+    imitation_losses,
+)
+from dagger_gym.learners.batches import DatasetTensors
+from dagger_gym.policies import LinearPolicy
 from dagger_gym.trainers import DAgger, make_beta_schedule
 
 
@@ -89,3 +104,125 @@ def test_beta_schedules():
         make_beta_schedule(lambda i: 2.0)(1)
     with pytest.raises(ValueError, match="Unknown learner 'wam_ftl'. Did you mean 'warm_ftl'"):
         _dagger("wam_ftl")
+
+
+# ---------------------------------------------------------------------- batches, losses, speed
+CARTPOLE = gym.make("CartPole-v1")
+
+
+def _cartpole_data(n: int = 300, seed: int = 0) -> AggregatedDataset:
+    rng = np.random.default_rng(seed)
+    obs = rng.normal(scale=0.5, size=(n, 4)).astype(np.float32)
+    dataset = AggregatedDataset(CARTPOLE.observation_space, CARTPOLE.action_space)
+    dataset.extend(
+        obs,
+        (obs[:, 2] > 0).astype(np.int64),
+        round_number=1,
+        episodes=np.zeros(n),
+        steps=np.arange(n),
+        weights=rng.uniform(0.2, 2.0, size=n).astype(np.float32),
+    )
+    return dataset
+
+
+def _mlp_policy(seed: int = 0) -> ActorCriticPolicy:
+    torch.manual_seed(seed)
+    return ActorCriticPolicy(CARTPOLE.observation_space, CARTPOLE.action_space, lambda _: 1e-3)
+
+
+def test_cached_batches_equal_the_numpy_ones_and_follow_the_dataset():
+    dataset, tensors = _cartpole_data(), DatasetTensors()
+    indices = np.array([5, 0, 299, 5])
+    expected = batch_to_torch(dataset.get(indices), torch.device("cpu"))
+    batch = tensors.batch(dataset, indices, torch.device("cpu"))
+    assert batch.keys() == expected.keys()
+    for key, value in expected.items():
+        assert batch[key].dtype == value.dtype and torch.equal(batch[key], value), key
+    dataset.weights[5] = 7.0  # an edit in place is seen without a rebuild
+    assert tensors.batch(dataset, indices, torch.device("cpu"))["weights"][0] == 7.0
+    dataset.extend(  # a grown dataset (its columns may move) is seen too
+        np.ones((2000, 4), np.float32),
+        np.ones(2000, np.int64),
+        round_number=2,
+        episodes=np.ones(2000),
+        steps=np.arange(2000),
+    )
+    grown = tensors.batch(dataset, np.array([2299, 5]), torch.device("cpu"))
+    assert torch.equal(grown["obs"][0], torch.ones(4)) and grown["weights"][1] == 7.0
+
+
+def test_the_fast_cross_entropy_is_the_categorical_negative_log_likelihood():
+    policy, dataset = _mlp_policy(), _cartpole_data()
+    batch = batch_to_torch(dataset.get(np.arange(64)), torch.device("cpu"))
+    fast = imitation_losses(policy, batch)
+    reference = -policy.get_distribution(batch["obs"]).log_prob(batch["actions"])
+    torch.testing.assert_close(fast, reference, atol=1e-6, rtol=1e-6)
+    grads = []
+    for losses in (imitation_losses(policy, batch), reference):
+        policy.zero_grad(set_to_none=True)
+        losses.mean().backward(retain_graph=True)
+        grads.append([p.grad.clone() for p in policy.parameters() if p.grad is not None])
+    for fast_grad, reference_grad in zip(*grads, strict=True):
+        torch.testing.assert_close(fast_grad, reference_grad, atol=1e-6, rtol=1e-5)
+
+
+def test_gradient_steps_train_as_the_plain_numpy_loop_did():
+    """Same batches (the learner's generator), same weighted loss, same clipping and steps."""
+    dataset, pool, n_steps = _cartpole_data(), np.arange(300), 30
+    learner, policy = WarmStartFTL(gradient_steps=n_steps, batch_size=16), _mlp_policy()
+    learner.setup(policy, policy.optimizer, seed=7)
+    learner.update(dataset, pool, 1)
+    reference = _mlp_policy()
+    rng = np.random.default_rng(7)
+    for _ in range(n_steps):
+        batch = batch_to_torch(dataset.get(np.sort(rng.integers(0, 300, size=16))), "cpu")
+        losses = -reference.get_distribution(batch["obs"]).log_prob(batch["actions"])
+        loss = (losses * batch["weights"]).sum() / batch["weights"].sum()
+        reference.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        nn.utils.clip_grad_norm_(reference.parameters(), 10.0)
+        reference.optimizer.step()
+    for trained, expected in zip(policy.parameters(), reference.parameters(), strict=True):
+        torch.testing.assert_close(trained, expected, atol=1e-5, rtol=1e-4)
+    untrained = _mlp_policy().parameters()
+    assert any(not torch.equal(p, q) for p, q in zip(policy.parameters(), untrained, strict=True))
+
+
+def _attached(name: str):
+    if name == "convex_ftl":
+        torch.manual_seed(0)
+        policy = LinearPolicy(
+            CARTPOLE.observation_space, CARTPOLE.action_space, lambda _: 0.0, loss="logistic"
+        )
+        learner = ConvexFTL(max_iter=5)
+    else:
+        policy = _mlp_policy()
+        kwargs = {"n_epochs": 1} if name == "ftl" else {"gradient_steps": 20}
+        learner = LEARNERS[name](**kwargs)
+    learner.setup(policy, getattr(policy, "optimizer", None), seed=0)
+    return learner, policy
+
+
+@pytest.mark.parametrize("name", ["warm_ftl", "ftl", "ftrl", "ogd", "convex_ftl"])
+def test_sample_losses_are_per_sample_and_average_to_mean_loss(name):
+    learner, policy = _attached(name)
+    dataset = _cartpole_data()
+    learner.update(dataset, np.arange(len(dataset)), 1)
+    indices = np.array([250, 3, 77, 3, 120])
+    losses = learner.sample_losses(dataset, indices)
+    assert losses.shape == (5,) and losses.dtype == np.float64 and losses[1] == losses[3]
+    policy.train(False)
+    with torch.no_grad():
+        one_by_one = [
+            float(learner.loss_fn(policy, batch_to_torch(dataset.get(np.array([i])), "cpu"))[0])
+            for i in indices
+        ]
+    np.testing.assert_allclose(losses, one_by_one, rtol=1e-5, atol=1e-6)
+    weights = dataset.weights[indices].astype(np.float64)
+    assert learner.mean_loss(dataset, indices) == pytest.approx(losses @ weights / weights.sum())
+    assert learner.sample_losses(dataset, np.arange(0)).shape == (0,)
+    policy.train(True)
+    policy.zero_grad(set_to_none=True)
+    learner.sample_losses(dataset, indices)
+    assert policy.training, "scoring restores the policy's mode"
+    assert all(p.grad is None for p in policy.parameters()), "scoring takes no gradient"

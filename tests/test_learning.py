@@ -28,7 +28,7 @@ def test_cartpole_reaches_the_expert_within_1000_labels(trainer):
     model = trainer(
         "MlpPolicy",
         "CartPole-v1",
-        rollout_steps=250,
+        steps_per_round=250,
         seed=0,
         learner_kwargs={"gradient_steps": 500},
     )
@@ -42,7 +42,7 @@ def test_pendulum_reaches_minus_200_within_10000_labels(trainer):
     model = trainer(
         "MlpPolicy",
         "Pendulum-v1",
-        rollout_steps=2000,
+        steps_per_round=2000,
         seed=0,
         learner_kwargs={"gradient_steps": 3000},
     )

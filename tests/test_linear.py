@@ -171,7 +171,7 @@ def _cartpole_dagger(**kwargs):
 def test_save_and_load_inside_a_trainer_keep_the_predictions(tmp_path):
     from dagger_gym.trainers import DAgger
 
-    model = _cartpole_dagger(rollout_steps=500).learn(1000)
+    model = _cartpole_dagger(steps_per_round=500).learn(1000)
     model.save(tmp_path / "linear")
     loaded = DAgger.load(tmp_path / "linear")
     assert isinstance(loaded.policy, LinearPolicy)
@@ -187,7 +187,7 @@ def test_save_and_load_inside_a_trainer_keep_the_predictions(tmp_path):
 
 
 def test_dagger_with_a_linear_policy_imitates_the_cartpole_expert():
-    model = _cartpole_dagger(rollout_steps=250).learn(CARTPOLE_LABELS)
+    model = _cartpole_dagger(steps_per_round=250).learn(CARTPOLE_LABELS)
     assert len(model.dataset) == CARTPOLE_LABELS
     assert all(r["grad_max"] < 1e-3 for r in model.round_history)  # each round converged
     env = gym.make("CartPole-v1")

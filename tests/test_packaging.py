@@ -19,8 +19,17 @@ FOLDERS = {
 }
 
 
-def test_wheel_contains_all_packages_and_yaml(tmp_path):
+def build_wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The wheel built from the tree, once per test session.
+
+    Shared with tests/test_import_paths.py; the session's base temp folder, rather than a
+    fixture's cache, is what both modules see, however pytest names this module.
+    """
     pytest.importorskip("build")
+    outdir = tmp_path_factory.getbasetemp() / "dagger-gym-wheel"
+    built = sorted(outdir.glob("dagger_gym-*.whl"))
+    if built:
+        return built[0]
     result = subprocess.run(
         [
             sys.executable,
@@ -29,7 +38,7 @@ def test_wheel_contains_all_packages_and_yaml(tmp_path):
             "--wheel",
             "--no-isolation",
             "--outdir",
-            str(tmp_path),
+            str(outdir),
             str(ROOT),
         ],
         capture_output=True,
@@ -37,7 +46,16 @@ def test_wheel_contains_all_packages_and_yaml(tmp_path):
         timeout=300,
     )
     assert result.returncode == 0, result.stderr[-2000:]
-    (wheel,) = tmp_path.glob("dagger_gym-*.whl")
+    (wheel,) = outdir.glob("dagger_gym-*.whl")
+    return wheel
+
+
+@pytest.fixture(scope="session")
+def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return build_wheel(tmp_path_factory)
+
+
+def test_wheel_contains_all_packages_and_yaml(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     expected = set()
     for folder, target in FOLDERS.items():

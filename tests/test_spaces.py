@@ -26,7 +26,7 @@ def test_dict_observations_train_with_multi_input_policy():
     )
     env = DictCartPole(gym.make("CartPole-v1"))
     model = DAgger(
-        "MultiInputPolicy", env, expert=expert, rollout_steps=500, seed=0, n_eval_episodes=0
+        "MultiInputPolicy", env, expert=expert, steps_per_round=500, seed=0, n_eval_episodes=0
     )
     model.learn(1500)
     assert set(model.dataset.observations) == {"cart", "pole"}
@@ -40,7 +40,7 @@ def test_image_observations_train_with_cnn_policy_and_stay_uint8():
         "CnnPolicy",
         env,
         expert=EnvExpert(env.action_space),
-        rollout_steps=300,
+        steps_per_round=300,
         seed=0,
         n_eval_episodes=0,
         learner_kwargs={"gradient_steps": 150},
@@ -71,7 +71,7 @@ def test_every_action_space_is_imitated(make_env):
         return obs
 
     expert = CallableExpert(identity, space)
-    model = DAgger("MlpPolicy", env, expert=expert, rollout_steps=500, seed=0, n_eval_episodes=0)
+    model = DAgger("MlpPolicy", env, expert=expert, steps_per_round=500, seed=0, n_eval_episodes=0)
     model.learn(1000)
     obs = np.stack([env.observation_space.sample() for _ in range(200)])
     predicted, _ = model.predict(obs, deterministic=True)

@@ -8,6 +8,7 @@ from dagger_gym.trainers.forward import ForwardTraining
 from dagger_gym.trainers.mixture import MixtureTrainer
 from dagger_gym.trainers.schedules import make_beta_schedule
 from dagger_gym.trainers.searn import SEARN
+from dagger_gym.trainers.serialization import ModelFileError
 from dagger_gym.trainers.smile import SMILe
 
 ALGOS: dict[str, type[ImitationAlgorithm]] = {
@@ -29,6 +30,7 @@ __all__ = [
     "ForwardTraining",
     "ImitationAlgorithm",
     "MixtureTrainer",
+    "ModelFileError",
     "SMILe",
     "make_beta_schedule",
 ]

@@ -78,12 +78,14 @@ class AggreVaTe(ClonedRollouts, DAgger):
             scale = getattr(spec, "max_episode_steps", None)
         return functools.partial(cost_regression_losses, scale=float(scale or 1.0))
 
+    def _rollout_share(self) -> float:
+        return self.sample_probability
+
     def _rollout_copies(self) -> int:
         return 1 if self.exploration == "uniform" else super()._rollout_copies()
 
-    def _record(self, obs: Any, labels: np.ndarray) -> None:
-        assert self.dataset is not None
-        mask = self._rng.random(len(labels)) < self.sample_probability
+    def _record(self, obs: Any, labels: np.ndarray, keep: np.ndarray) -> None:
+        mask = (self._rng.random(len(labels)) < self.sample_probability) & keep
         if not mask.any():
             return
         states = np.flatnonzero(mask)

@@ -1,18 +1,25 @@
 """The base every dagger-gym trainer shares: an SB3 ``BaseAlgorithm`` that runs rounds.
 
-A round of the reductions (reference Algorithm 4.1; DESIGN §3):
+This file is the round of Algorithm 4.1 (DESIGN §3); the machinery lives beside it:
+collection in :mod:`~dagger_gym.trainers.collection` (the step loop, labels, episodes),
+env and expert preparation in :mod:`~dagger_gym.trainers.training_env`, evaluation in
+:mod:`~dagger_gym.trainers.evaluation`, checkpoints in :mod:`~dagger_gym.trainers.checkpoint`,
+saving and loading without pickle in :mod:`~dagger_gym.trainers.serialization`. A round:
 
 1. run the round's behaviour policy (for DAgger the mixture beta_i pi* + (1 - beta_i) pi_hat_i,
-   drawn per env and per step) for ``rollout_steps`` environment steps;
-2. label every visited observation with the expert and aggregate: D <- D U D_i;
-3. score the current policy on D_i (the *online loss* of the round), then let the no-regret
-   learner choose pi_hat_(i+1);
-4. evaluate the learner itself (not the mixture) on an evaluation env and keep the best round's
-   policy ("return best pi_hat_i on validation");
-5. log, and write the dataset (and the model) so that a crash loses at most this round.
+   drawn per env and per step) for ``steps_per_round`` environment steps, labelling every visited
+   observation with the expert and aggregating: D <- D U D_i;
+2. score the current policy on D_i (the *online loss* of the round), let the no-regret learner
+   choose pi_hat_(i+1), and measure how much the loss on D_i moved (online stability, §4.4);
+3. evaluate the learner itself (not the mixture) and keep the best round's policy
+   ("return best pi_hat_i on validation");
+4. log, and write the dataset and the model so that a crash loses at most this round.
 
-A concrete trainer overrides only :meth:`_behaviour_actions` (who acts during collection) and,
-where its algorithm needs it, :meth:`_update_policy`.
+The hooks a trainer may override (docs/architecture.md lists them with the data flow):
+:meth:`_behaviour_actions` (who acts), :meth:`_record` (what enters D), :meth:`_update_policy`
+(how the policy is updated), :meth:`_trained_module` (which module and optimizer the learner
+trains this round), :meth:`_loss_fn`, :meth:`_make_dataset`, :meth:`wrap_training_env`,
+:meth:`_round_progress`, :meth:`_after_step` and :meth:`_finished`.
 """
 
 from __future__ import annotations
@@ -21,7 +28,6 @@ import copy
 import os
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
 import gymnasium as gym
@@ -29,8 +35,6 @@ import numpy as np
 import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.policies import (
     ActorCriticCnnPolicy,
     ActorCriticPolicy,
@@ -38,17 +42,31 @@ from stable_baselines3.common.policies import (
     MultiInputActorCriticPolicy,
 )
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
-from stable_baselines3.common.vec_env import DummyVecEnv
 
 from dagger_gym.data import AggregatedDataset
-from dagger_gym.experts import Expert, as_expert, check_action_space, expert_for
+from dagger_gym.experts import Expert
 from dagger_gym.learners import OnlineLearner, make_learner
-from dagger_gym.policies import LinearPolicy
+from dagger_gym.learners.hedge import Hedge
+from dagger_gym.policies import LinearPolicy, MixturePolicy, is_composite
+from dagger_gym.trainers.arguments import (
+    check_eval_episodes,
+    check_n_envs,
+    check_round_size,
+    renamed_arguments,
+    round_only_defaults,
+)
+from dagger_gym.trainers.checkpoint import Checkpoints, check_checkpoint_dir, write_checkpoint
+from dagger_gym.trainers.collection import CollectedStep, RoundCollector, select_rows
 from dagger_gym.trainers.evaluation import RoundEvaluator
-from dagger_gym.trainers.labels import ExpertLabeller
+from dagger_gym.trainers.regret import online_update
+from dagger_gym.trainers.round_log import log_round
+from dagger_gym.trainers.serialization import SafeSerialization
+from dagger_gym.trainers.training_env import prepare_training_env, resolve_expert
 from dagger_gym.wrappers import QueryExpert
 
-__all__ = ["ImitationAlgorithm", "fit_each_round", "select_rows"]
+__all__ = ["ImitationAlgorithm", "round_only_defaults", "select_rows"]
+
+# round_only_defaults and select_rows are re-exported for the trainers built on this base.
 
 SelfImitation = TypeVar("SelfImitation", bound="ImitationAlgorithm")
 
@@ -60,29 +78,7 @@ _SUPPORTED_ACTION_SPACES = (
 )
 
 
-def select_rows(obs: Any, mask: np.ndarray) -> Any:
-    """The rows of a (possibly Dict) observation batch where ``mask`` holds."""
-    if isinstance(obs, dict):
-        return {key: value[mask] for key, value in obs.items()}
-    return obs[mask]
-
-
-def fit_each_round(kwargs: dict[str, Any]) -> dict[str, Any]:
-    """Defaults of the trainers that fit a fresh policy on each round's data only.
-
-    SMILe, SEARN and forward training train the round's new policy on D_n alone and return
-    their final (mixture or non-stationary) policy: their learner defaults to gradient steps
-    on the new round (``"ogd"`` without step-size decay) and ``return_best`` to False.
-    """
-    kwargs = dict(kwargs)
-    kwargs.setdefault("return_best", False)
-    if kwargs.get("learner") in (None, "ogd"):
-        kwargs["learner"] = "ogd"
-        kwargs["learner_kwargs"] = {"decay": False, **(kwargs.get("learner_kwargs") or {})}
-    return kwargs
-
-
-class ImitationAlgorithm(BaseAlgorithm):
+class ImitationAlgorithm(Checkpoints, SafeSerialization, BaseAlgorithm):
     """Interactive imitation learning as rounds of no-regret online learning.
 
     Args:
@@ -95,8 +91,9 @@ class ImitationAlgorithm(BaseAlgorithm):
         expert: The expert pi*: an :class:`~dagger_gym.experts.Expert`, an SB3 model, a
             callable on a batch of observations, or ``"env"``. Default: the expert the library
             ships for the task (:func:`~dagger_gym.experts.expert_for`).
-        rollout_steps: Environment steps collected per round (over all envs), like PPO's
-            ``n_steps * n_envs``.
+        steps_per_round: Environment steps collected per round (over all envs), like PPO's
+            ``n_steps * n_envs``. With several envs the round's last vectorised step keeps
+            only the rows needed, so that a round adds exactly this many samples.
         learner: The online learner (:mod:`dagger_gym.learners`) or its name; default
             warm-started Follow-the-Leader.
         learner_kwargs: Constructor arguments of a learner given by name.
@@ -109,15 +106,16 @@ class ImitationAlgorithm(BaseAlgorithm):
             policy is returned). ``"all"``: one pass over an evaluation env that walks through a
             fixed list of episodes (it tells how many with ``episodes_per_pass``, as the
             handwriting env does for its test words).
-        n_eval_envs: Envs of the default evaluation VecEnv (default: up to 4). Use 1 for an env
-            that walks through a fixed list of episodes (the handwriting test words).
+        n_eval_envs: Envs of the default evaluation VecEnv (default: one per episode, at most
+            64, stepped together; 1 for ``"all"``). Scores do not depend on it: episode k is
+            always reset with ``seed + k``.
         return_best: Keep the policy of the best evaluated round at the end of ``learn``
             (Algorithm 4.1's "return best pi_hat_i on validation"); False keeps the last.
-        deterministic_rollouts: Whether the learner acts with its deterministic action while
+        deterministic_collection: Whether the learner acts with its deterministic action while
             collecting (the policy that will be deployed) or samples from its distribution.
         checkpoint_dir: If set, the dataset and the model are written there at the end of every
             round (``dataset.npz``, ``model.zip``), so that :meth:`resume` loses at most the
-            round in progress.
+            round in progress. Must not be a file.
         policy_kwargs: Keyword arguments of the policy.
         tensorboard_log: TensorBoard log folder.
         verbose: 0 silent, 1 round summaries.
@@ -140,7 +138,7 @@ class ImitationAlgorithm(BaseAlgorithm):
         policy: str | type[BasePolicy],
         env: GymEnv | str | None,
         expert: Expert | Any = None,
-        rollout_steps: int = 1000,
+        steps_per_round: int = 1000,
         learner: OnlineLearner | str | None = None,
         learner_kwargs: dict[str, Any] | None = None,
         learning_rate: float | Callable[[float], float] = 1e-3,
@@ -150,7 +148,7 @@ class ImitationAlgorithm(BaseAlgorithm):
         n_eval_episodes: int | str = 10,
         n_eval_envs: int | None = None,
         return_best: bool = True,
-        deterministic_rollouts: bool = True,
+        deterministic_collection: bool = True,
         checkpoint_dir: str | os.PathLike[str] | None = None,
         policy_kwargs: dict[str, Any] | None = None,
         tensorboard_log: str | None = None,
@@ -158,24 +156,19 @@ class ImitationAlgorithm(BaseAlgorithm):
         seed: int | None = None,
         device: torch.device | str = "auto",
         _init_setup_model: bool = True,
+        **renamed: Any,
     ) -> None:
-        if isinstance(rollout_steps, bool) or not isinstance(rollout_steps, int | np.integer):
-            raise TypeError(f"rollout_steps must be an integer, got {rollout_steps!r}.")
-        if rollout_steps < 1:
-            raise ValueError(
-                f"rollout_steps (the round size) must be at least 1, got {rollout_steps}: a round "
-                "has to collect data. Use e.g. rollout_steps=1000."
-            )
-        if n_eval_episodes != "all" and (
-            not isinstance(n_eval_episodes, int | np.integer) or n_eval_episodes < 0
-        ):
-            raise ValueError(
-                f"n_eval_episodes must be a number >= 0 or 'all', got {n_eval_episodes!r}."
-            )
+        moved = renamed_arguments(type(self), renamed)
+        steps_per_round = moved.get("steps_per_round", steps_per_round)
+        deterministic_collection = moved.get("deterministic_collection", deterministic_collection)
+        self.steps_per_round = check_round_size(steps_per_round)
+        self.n_envs = check_n_envs(n_envs, env)
+        self.checkpoint_dir = check_checkpoint_dir(checkpoint_dir)
+        check_eval_episodes(n_eval_episodes, eval_env if eval_env is not None else env)
         self.expert = expert
-        self.rollout_steps = int(rollout_steps)
         if _init_setup_model:
-            env = self._prepare_env(env, expert, n_envs)
+            env, resolved = prepare_training_env(env, expert, self.wrap_training_env, n_envs)
+            self.expert = resolved if resolved is not None else expert
         super().__init__(
             policy=policy,
             env=env,  # type: ignore[arg-type]
@@ -195,10 +188,10 @@ class ImitationAlgorithm(BaseAlgorithm):
         self.n_eval_episodes = n_eval_episodes
         self.n_eval_envs = n_eval_envs
         self.return_best = return_best
-        self.deterministic_rollouts = deterministic_rollouts
-        self.checkpoint_dir = None if checkpoint_dir is None else str(checkpoint_dir)
+        self.deterministic_collection = deterministic_collection
         self.dataset: AggregatedDataset | None = None
         self.learner: OnlineLearner | None = None
+        self.collector: RoundCollector | None = None
         self._round = 0
         self._next_episode = 0
         self._online_losses: list[float] = []
@@ -206,43 +199,16 @@ class ImitationAlgorithm(BaseAlgorithm):
         self.best_round = 0
         self.best_mean_reward = -np.inf
         self._best_state: dict[str, Any] | None = None
-        self._expert_actions_executed = 0
-        self._steps_collected = 0
-        self._labels: np.ndarray | None = None
-        self._labeller: ExpertLabeller | None = None
         if _init_setup_model:
             self._setup_model()
-
-    # ------------------------------------------------------------------ env and expert
-    def _prepare_env(self, env: GymEnv | str | None, expert: Any, n_envs: int) -> GymEnv | None:
-        """Build envs from an id and wrap plain envs so that they label themselves."""
-        if isinstance(env, str):
-            expert_obj = self._resolve_expert_for_id(env, expert)
-            self.expert = expert_obj
-            return make_vec_env(
-                env,
-                n_envs=n_envs,
-                wrapper_class=self.wrap_training_env,
-                wrapper_kwargs={"expert": expert_obj},
-            )
-        if isinstance(env, gym.Env):
-            from stable_baselines3.common.env_util import is_wrapped
-
-            if is_wrapped(env, QueryExpert):
-                return env
-            expert_obj = self._resolve_expert_for_env(env, expert)
-            self.expert = expert_obj
-            if not is_wrapped(env, Monitor):
-                env = Monitor(env)
-            return DummyVecEnv([lambda: self.wrap_training_env(env, expert_obj)])
-        return env
 
     @classmethod
     def wrap_training_env(cls, env: gym.Env[Any, Any], expert: Expert) -> gym.Env[Any, Any]:
         """Wrap one env of a training VecEnv as this trainer needs it.
 
         Usable as ``make_vec_env(..., wrapper_class=Trainer.wrap_training_env)``: DAgger and
-        BC add :class:`QueryExpert`; rollout-based trainers add state cloning too.
+        BC add :class:`QueryExpert` (errors of the expert reach the trainer's process with
+        their traceback); rollout-based trainers add state cloning too.
 
         Args:
             env: One env.
@@ -251,33 +217,18 @@ class ImitationAlgorithm(BaseAlgorithm):
         Returns:
             The wrapped env.
         """
-        return QueryExpert(env, expert)
-
-    @staticmethod
-    def _resolve_expert_for_id(env_id: str, expert: Any) -> Expert:
-        if expert is not None:
-            return as_expert(expert, gym.make(env_id).action_space)
-        return expert_for(env_id)
-
-    @staticmethod
-    def _resolve_expert_for_env(env: gym.Env[Any, Any], expert: Any) -> Expert:
-        if expert is not None:
-            return as_expert(expert, env.action_space)
-        return expert_for(env)
+        return QueryExpert(env, expert, defer_errors=True)
 
     def _resolve_expert(self) -> Expert:
         """The expert as an :class:`Expert`, checked against the training env."""
-        assert self.env is not None
-        if self.expert is None:
-            spec = self.env.get_attr("spec", [0])[0]
-            if spec is None:
-                raise ValueError(
-                    f"{type(self).__name__} needs an expert: pass expert=... (an SB3 model, a "
-                    "callable, a dagger_gym Expert, or 'env')."
-                )
-            self.expert = expert_for(spec.id)
-        self.expert = as_expert(self.expert, self.action_space)
-        check_action_space(self.expert, self.action_space, where="training env")
+        if self.env is None:
+            raise ValueError(
+                f"{type(self).__name__} has no env to collect from (it was loaded without "
+                f"one): pass env= to {type(self).__name__}.load(path, env=...) or resume(...), "
+                "or call set_env(env)."
+            )
+        if not isinstance(self.expert, Expert):
+            self.expert = resolve_expert(self.expert, self.env)
         return self.expert
 
     # ------------------------------------------------------------------ setup
@@ -287,26 +238,67 @@ class ImitationAlgorithm(BaseAlgorithm):
         self.policy = self.policy_class(  # type: ignore[assignment]
             self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs
         ).to(self.device)
-        self._setup_learner()
+        self.learner = make_learner(copy.deepcopy(self._learner_arg), **self.learner_kwargs)
+        if isinstance(self.learner, Hedge):
+            self._setup_fixed_mixture(self.learner)
+        self._attached: torch.nn.Module | None = None
         if self.dataset is None:
             self.dataset = self._make_dataset()
         self._rng = np.random.default_rng(self.seed)
         self._evaluator: RoundEvaluator | None = None
 
-    def _setup_learner(self) -> None:
-        self.learner = make_learner(copy.deepcopy(self._learner_arg), **self.learner_kwargs)
-        # Composite policies (mixtures, one policy per time step) have no joint optimizer:
-        # their trainers attach the learner to each component they train.
-        if self._has_optimizer():
-            self._attach_learner(self.policy, self.policy.optimizer)
+    def _setup_fixed_mixture(self, hedge: Hedge) -> None:
+        """``learner="hedge"``: the policy is a mixture of the fixed candidates Hedge reweighs.
 
-    def _has_optimizer(self) -> bool:
-        return getattr(self.policy, "optimizer", None) is not None
+        The candidates (``learner_kwargs={"candidates": [...]}``, SB3 policies or models) become
+        the mixture's components, recorded in ``policy_kwargs`` so that a saved model rebuilds
+        it; a loaded model's Hedge reweighs the rebuilt components.
+        """
+        if isinstance(self.policy, MixturePolicy):
+            return  # rebuilt from policy_kwargs by load
+        if hedge.candidates is None:
+            raise ValueError(
+                f"learner='hedge' reweighs a fixed set of policies: pass them with "
+                f"learner_kwargs={{'candidates': [policy_or_model, ...]}} to {type(self).__name__}."
+            )
+        mixture = MixturePolicy.of_policies(hedge.candidates, self.lr_schedule, seed=self.seed)
+        self.policy = mixture.to(self.device)  # type: ignore[assignment]
+        self.policy_class = MixturePolicy  # type: ignore[assignment]
+        parameters = mixture._get_constructor_parameters()
+        self.policy_kwargs = {
+            k: v
+            for k, v in parameters.items()
+            if k not in ("observation_space", "action_space", "lr_schedule")
+        }
+        hedge.candidates = None  # the mixture's components, from now on
+        self.learner_kwargs = {k: v for k, v in self.learner_kwargs.items() if k != "candidates"}
+        if isinstance(self._learner_arg, Hedge):
+            self._learner_arg = "hedge"
+            self.learner_kwargs = {"eta": hedge.eta, "loss_max": hedge.loss_max}
 
-    def _attach_learner(self, policy: torch.nn.Module, optimizer: torch.optim.Optimizer) -> None:
-        """Point the learner at the policy (or component) it trains next."""
+    def _trained_module(self) -> tuple[torch.nn.Module, torch.optim.Optimizer | None]:
+        """The module (and its optimizer) the learner trains this round.
+
+        The base trains the policy itself. Composite policies (a mixture, one policy per time
+        step: :func:`~dagger_gym.policies.is_composite`) have no joint optimizer: their trainers
+        return the component the round trains.
+        """
+        return self.policy, getattr(self.policy, "optimizer", None)
+
+    def _attach_learner(self) -> torch.nn.Module:
+        """Point the learner at :meth:`_trained_module`'s module.
+
+        Only when the module changes: a learner's state (FTRL's anchor, the minibatch RNG)
+        lives across rounds.
+        """
         assert self.learner is not None
-        self.learner.setup(policy, optimizer, self.device, seed=self.seed, loss_fn=self._loss_fn())
+        module, optimizer = self._trained_module()
+        if module is not self._attached:
+            self.learner.setup(
+                module, optimizer, self.device, seed=self.seed, loss_fn=self._loss_fn()
+            )
+            self._attached = module
+        return module
 
     def _loss_fn(self) -> Any:
         """The per-sample loss the learner minimises (None: the learner's default, NLL)."""
@@ -314,7 +306,7 @@ class ImitationAlgorithm(BaseAlgorithm):
 
     def _optimizers(self) -> list[torch.optim.Optimizer]:
         """Optimizers whose learning rate follows ``learning_rate`` (SB3's schedule)."""
-        return [self.policy.optimizer] if self._has_optimizer() else []
+        return [] if is_composite(self.policy) else [self.policy.optimizer]
 
     def _make_dataset(self) -> AggregatedDataset:
         return AggregatedDataset(self.observation_space, self.action_space)
@@ -325,17 +317,15 @@ class ImitationAlgorithm(BaseAlgorithm):
             "expert",
             "dataset",
             "learner",
+            "collector",
+            "_attached",
             "_evaluator",
             "_best_state",
             "eval_env_arg",
-            "_labels",
-            "_labeller",
-            "_episode_ids",
-            "_episode_steps",
         ]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        return (["policy", "policy.optimizer"] if self._has_optimizer() else ["policy"]), []
+        return (["policy"] if is_composite(self.policy) else ["policy", "policy.optimizer"]), []
 
     # ------------------------------------------------------------------ the round loop
     def learn(
@@ -357,7 +347,7 @@ class ImitationAlgorithm(BaseAlgorithm):
 
         Args:
             total_timesteps: Environment steps to collect (expert labels, for trainers that
-                label every step).
+                label every step): exactly this many, with any number of envs.
             callback: SB3 callback(s), called after every vectorised env step; one returning
                 False stops training at once.
             log_interval: Rounds between logger dumps.
@@ -368,16 +358,21 @@ class ImitationAlgorithm(BaseAlgorithm):
         Returns:
             self.
         """
-        self._resolve_expert()
+        if isinstance(total_timesteps, bool) or not isinstance(total_timesteps, int | np.integer):
+            raise TypeError(f"total_timesteps must be an integer, got {total_timesteps!r}.")
+        if total_timesteps < 1:
+            raise ValueError(f"total_timesteps must be at least 1, got {total_timesteps}.")
+        expert = self._resolve_expert()
         sb3_resets = reset_num_timesteps or self._last_obs is None
-        needs_labels = sb3_resets or self._labels is None
         total_timesteps, callback = self._setup_learn(
             total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
         )
-        if needs_labels:
+        if self.collector is None or sb3_resets or not self.collector.started:
             if not sb3_resets:
                 self._last_obs = self.env.reset()  # type: ignore[union-attr, assignment]
-            self._start_labels()
+            self.collector = RoundCollector(self.env, expert, self._next_episode)  # type: ignore[arg-type]
+            self.collector.start(self._last_obs)
+        self._before_learn(total_timesteps)
         callback.on_training_start(locals(), globals())
         keep_going = True
         while keep_going and self.num_timesteps < total_timesteps and not self._finished():
@@ -386,6 +381,9 @@ class ImitationAlgorithm(BaseAlgorithm):
         if self.return_best and self._best_state is not None:
             self._restore_policy(self._best_state)
         return self
+
+    def _before_learn(self, total_timesteps: int) -> None:
+        """Called once ``learn`` knows its budget (trainers check or adapt their plans)."""
 
     def _finished(self) -> bool:
         """Whether the algorithm has no round left to run (forward training's last step)."""
@@ -399,27 +397,31 @@ class ImitationAlgorithm(BaseAlgorithm):
         self.policy.load_state_dict(snapshot)
 
     def _run_round(self, callback: BaseCallback, total_timesteps: int, log_interval: int) -> bool:
-        assert self.dataset is not None and self.learner is not None
+        assert self.dataset is not None and self.collector is not None
         self._round += 1
         self._update_current_progress_remaining(self.num_timesteps, total_timesteps)
         self._update_learning_rate(self._optimizers())
         start = len(self.dataset)
-        steps = min(self.rollout_steps, total_timesteps - self.num_timesteps)
+        collector = self.collector
+        executed_before, collected_before = (
+            collector.expert_actions_executed,
+            collector.steps_collected,
+        )
         tic = time.perf_counter()
-        executed_before, collected_before = self._expert_actions_executed, self._steps_collected
-        completed = self._collect_round(callback, steps)
+        completed = self._collect_round(callback, total_timesteps)
         collect_time = time.perf_counter() - tic
+        self._next_episode = collector.next_episode
         new_indices = np.arange(start, len(self.dataset))
-        if not completed:
-            return False
-        if len(new_indices) == 0:
-            return False  # the step budget ran out before this round labelled anything
+        if not completed or len(new_indices) == 0:
+            return False  # stopped by a callback, or the budget ran out before any label
         tic = time.perf_counter()
         round_stats = self._update_policy(new_indices)
         update_time = time.perf_counter() - tic
+        tic = time.perf_counter()
         round_stats.update(self._evaluate_round())
-        executed = self._expert_actions_executed - executed_before
-        collected = max(self._steps_collected - collected_before, 1)
+        eval_time = time.perf_counter() - tic
+        executed = collector.expert_actions_executed - executed_before
+        collected = max(collector.steps_collected - collected_before, 1)
         round_stats.update(
             {
                 "round": self._round,
@@ -427,43 +429,44 @@ class ImitationAlgorithm(BaseAlgorithm):
                 "expert_action_fraction": executed / collected,
                 "collect_time": collect_time,
                 "update_time": update_time,
+                "eval_time": eval_time,
                 "timesteps": self.num_timesteps,
             }
         )
         self.round_history.append(round_stats)
-        self._log_round(round_stats, log_interval)
-        self._checkpoint()
+        log_round(self, round_stats, log_interval)
+        if self.checkpoint_dir is not None:
+            write_checkpoint(self, self.checkpoint_dir)
         return True
 
-    def _collect_round(self, callback: BaseCallback, n_steps: int) -> bool:
-        """Collect a round of ``n_steps`` (whole vectorised steps; see :meth:`_round_progress`)."""
-        assert self.env is not None and self.dataset is not None
-        n_envs = self.env.num_envs
-        callback.on_rollout_start()
-        start, taken = len(self.dataset), 0
-        while self._round_progress(start, taken) < n_steps:
-            if taken and self.num_timesteps >= self._total_timesteps:
-                break  # the step budget ran out before the round filled (forward training)
-            taken += n_envs
-            obs, labels = self._last_obs, self._labels
-            actions, from_expert = self._behaviour_actions(obs, labels)
-            self._record(obs, labels)
-            new_obs, rewards, dones, infos = self.env.step(actions)
-            self.num_timesteps += n_envs
-            self._steps_collected += n_envs
-            self._expert_actions_executed += int(np.sum(from_expert))
+    def _collect_round(self, callback: BaseCallback, total_timesteps: int) -> bool:
+        """Collect one round through the collector; SB3's counters and callbacks per step."""
+        assert self.collector is not None and self.dataset is not None
+        start = len(self.dataset)
+
+        def on_step(step: CollectedStep) -> bool:
+            self.num_timesteps += step.counted
+            new_obs, rewards, dones, infos = step.observations, step.rewards, step.dones, step.infos
             self._update_info_buffer(infos, dones)
-            self._labels = self._labeller.after_step(new_obs, infos, dones)
-            self._advance_episodes(dones)
             self._last_obs = new_obs  # type: ignore[assignment]
             self._last_episode_starts = dones
-            self._after_step()
             callback.update_locals(locals())
-            if not callback.on_step():
-                callback.on_rollout_end()
-                return False
+            return bool(callback.on_step())
+
+        callback.on_rollout_start()
+        steps = min(self.steps_per_round, total_timesteps - self.num_timesteps)
+        counts_labels = type(self)._round_progress is not ImitationAlgorithm._round_progress
+        completed = self.collector.collect(
+            steps,
+            act=self._behaviour_actions,
+            record=self._record,
+            on_step=on_step,
+            progress=(lambda taken: self._round_progress(start, taken)) if counts_labels else None,
+            budget_left=lambda: total_timesteps - self.num_timesteps,
+            after_step=self._after_step,
+        )
         callback.on_rollout_end()
-        return True
+        return completed
 
     def _round_progress(self, start: int, steps_taken: int) -> int:
         """How much of the round is collected: env steps (forward training counts labels)."""
@@ -472,25 +475,30 @@ class ImitationAlgorithm(BaseAlgorithm):
     def _after_step(self) -> None:
         """Called after every vectorised step (forward training cuts episodes here)."""
 
-    def _record(self, obs: Any, labels: np.ndarray) -> None:
-        """Add this step's (observation, label) pairs to D (trainers may keep some, add costs)."""
-        self._record_rows(obs, labels, np.ones(len(labels), dtype=bool))
+    def _record(self, obs: Any, labels: np.ndarray, keep: np.ndarray) -> None:
+        """Add this step's (observation, label) pairs to D (trainers may keep some, add costs).
+
+        Args:
+            obs: The observations the envs acted on.
+            labels: The expert's labels of ``obs``.
+            keep: The envs whose rows may be kept (all but on a round's last, partial step).
+        """
+        self._record_rows(obs, labels, keep)
 
     def _record_rows(
         self, obs: Any, labels: np.ndarray, mask: np.ndarray, costs: np.ndarray | None = None
     ) -> None:
-        """Add the envs ``mask`` selects (with their cost vectors, if any) to D."""
-        assert self.dataset is not None
-        if mask.all():
-            rows = obs
-        else:
-            rows = select_rows(obs, mask)
+        """Add the envs ``mask`` selects (with their cost vectors, one per kept row) to D."""
+        assert self.dataset is not None and self.collector is not None
+        if not mask.any():
+            return
+        rows = obs if mask.all() else select_rows(obs, mask)
         self.dataset.extend(
             rows,
             labels[mask],
             round_number=self._round,
-            episodes=self._episode_ids[mask],
-            steps=self._episode_steps[mask],
+            episodes=self.collector.episode_ids[mask],
+            steps=self.collector.episode_steps[mask],
             costs=costs,
         )
 
@@ -504,7 +512,7 @@ class ImitationAlgorithm(BaseAlgorithm):
         return actions, np.zeros(len(labels), dtype=bool)
 
     def _learner_actions(self, obs: Any) -> np.ndarray:
-        actions, _ = self.policy.predict(obs, deterministic=self.deterministic_rollouts)
+        actions, _ = self.policy.predict(obs, deterministic=self.deterministic_collection)
         return np.asarray(actions)
 
     def _mix(
@@ -514,52 +522,16 @@ class ImitationAlgorithm(BaseAlgorithm):
         return np.where(mask, labels, learner_actions.astype(labels.dtype, copy=False))
 
     def _update_policy(self, new_indices: np.ndarray) -> dict[str, float]:
-        """Score pi_hat_i on D_i (online loss), then let the learner choose pi_hat_(i+1)."""
-        assert self.dataset is not None and self.learner is not None
-        online_loss = self.learner.mean_loss(self.dataset, new_indices)
-        self._online_losses.append(online_loss)
-        stats = self.learner.update(self.dataset, new_indices, self._round)
-        hindsight = self._hindsight_loss()
-        stats.update(
-            {
-                "online_loss": online_loss,
-                "regret_estimate": float(np.mean(self._online_losses)) - hindsight,
-            }
-        )
-        return stats
+        """Score pi_hat_i on D_i (online loss), let the learner choose pi_hat_(i+1).
 
-    def _hindsight_loss(self) -> float:
-        """Loss of the new policy on every round's data (rounds weighted equally, eq. 2).
-
-        The new policy stands in for the best policy in hindsight, so that ``online loss -
-        this`` estimates the average regret of equation 3.
+        Logs the online loss, the online stability (§4.4) and the regret estimate
+        (:func:`~dagger_gym.trainers.regret.online_update`).
         """
         assert self.dataset is not None and self.learner is not None
-        rounds = self.dataset.rounds
-        losses = [
-            self.learner.mean_loss(self.dataset, np.flatnonzero(rounds == r))
-            for r in np.unique(rounds)
-        ]
-        return float(np.nanmean(losses)) if losses else float("nan")
-
-    # ------------------------------------------------------------------ labels and episodes
-    def _start_labels(self) -> None:
-        """Label the first observations of freshly reset envs and start their episodes."""
-        assert self.env is not None and isinstance(self.expert, Expert)
-        self._labeller = ExpertLabeller(self.env, self.expert)
-        self._labels = self._labeller.after_reset(self._last_obs)
-        n_envs = self.env.num_envs
-        self._episode_ids = self._next_episode + np.arange(n_envs)
-        self._next_episode += n_envs
-        self._episode_steps = np.zeros(n_envs, dtype=np.int64)
-        self._last_episode_starts = np.ones(n_envs, dtype=bool)
-
-    def _advance_episodes(self, dones: np.ndarray) -> None:
-        self._episode_steps += 1
-        for i in np.flatnonzero(dones):
-            self._episode_ids[i] = self._next_episode
-            self._next_episode += 1
-            self._episode_steps[i] = 0
+        self._attach_learner()
+        return online_update(
+            self.learner, self.dataset, new_indices, self._round, self._online_losses
+        )
 
     # ------------------------------------------------------------------ evaluation
     def _evaluate_round(self) -> dict[str, float]:
@@ -584,85 +556,10 @@ class ImitationAlgorithm(BaseAlgorithm):
             self._best_state = self._snapshot_policy()
         return stats
 
-    # ------------------------------------------------------------------ logging
-    def _log_round(self, stats: dict[str, float], log_interval: int) -> None:
-        prefix = self.log_prefix
-        for key, value in stats.items():
-            if key.startswith("eval_"):
-                self.logger.record(f"eval/{key[5:]}", value)
-            elif key in ("collect_time", "update_time"):
-                self.logger.record(f"time/{key}", value)
-            elif key == "timesteps":
-                self.logger.record("time/total_timesteps", value)
-            else:
-                self.logger.record(f"{prefix}/{key}", value)
-        self.logger.record(f"{prefix}/best_round", self.best_round)
-        if self.ep_info_buffer:
-            self.logger.record(
-                "rollout/ep_rew_mean", float(np.mean([e["r"] for e in self.ep_info_buffer]))
-            )
-            self.logger.record(
-                "rollout/ep_len_mean", float(np.mean([e["l"] for e in self.ep_info_buffer]))
-            )
-        if self._round % max(log_interval, 1) == 0:
-            self.logger.dump(step=self.num_timesteps)
-
-    # ------------------------------------------------------------------ saving and resuming
-    def save_dataset(self, path: str | os.PathLike[str]) -> Path:
-        """Write the aggregated dataset (atomically) next to the model."""
-        assert self.dataset is not None
-        return self.dataset.save(path)
-
-    def load_dataset(self, path: str | os.PathLike[str]) -> AggregatedDataset:
-        """Read a dataset saved by :meth:`save_dataset` and make it this trainer's D.
-
-        Samples of rounds after this trainer's last completed round (a run killed between
-        writing the dataset and the model) are dropped, so the dataset and the round counter
-        agree.
-        """
-        dataset = AggregatedDataset.load(path, self.observation_space, self.action_space)
-        dataset.truncate_to_round(self._round)
-        self.dataset = dataset
-        if len(dataset):
-            self._next_episode = max(self._next_episode, int(dataset.episodes.max()) + 1)
-        return dataset
-
-    def _checkpoint(self) -> None:
-        if self.checkpoint_dir is None:
-            return
-        folder = Path(self.checkpoint_dir)
-        self.save_dataset(folder / "dataset.npz")
-        temporary = folder / ".model.tmp.zip"
-        self.save(temporary)
-        os.replace(temporary, folder / "model.zip")
-
-    @classmethod
-    def resume(
-        cls: type[SelfImitation],
-        checkpoint_dir: str | os.PathLike[str],
-        env: GymEnv | None = None,
-        expert: Expert | Any = None,
-        **kwargs: Any,
-    ) -> SelfImitation:
-        """Continue a run from its ``checkpoint_dir``: the last complete round is kept.
-
-        Args:
-            checkpoint_dir: The folder given as ``checkpoint_dir`` to the run.
-            env: The training env (the model's saved env is not restored).
-            expert: The expert (experts are not saved with a model).
-            **kwargs: Passed to :meth:`load`.
-
-        Returns:
-            The trainer; call ``learn(..., reset_num_timesteps=False)`` to go on.
-        """
-        folder = Path(checkpoint_dir)
-        model = cls.load(folder / "model.zip", env=env, expert=expert, **kwargs)
-        model.load_dataset(folder / "dataset.npz")
-        return model
-
-    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
-        """Set a new training env (plain envs are wrapped to label themselves)."""
-        if isinstance(env, gym.Env) and self.expert is not None:
-            env = self._prepare_env(env, self.expert, 1)  # type: ignore[assignment]
-        super().set_env(env, force_reset)
-        self._labels = None  # type: ignore[assignment]
+    def set_env(self, env: GymEnv | str, force_reset: bool = True) -> None:
+        """Set a new training env (ids and plain envs are wrapped to label themselves)."""
+        venv, resolved = prepare_training_env(env, self.expert, self.wrap_training_env)
+        if resolved is not None:
+            self.expert = resolved
+        super().set_env(venv, force_reset)  # type: ignore[arg-type]
+        self.collector = None

@@ -7,7 +7,9 @@ from typing import Any
 import numpy as np
 
 from dagger_gym.data import AggregatedDataset
+from dagger_gym.data import check_compatible as check_dataset_fits
 from dagger_gym.trainers.base import ImitationAlgorithm
+from dagger_gym.trainers.round_log import log_round
 
 __all__ = ["BC"]
 
@@ -38,21 +40,33 @@ class BC(ImitationAlgorithm):
         stats["beta"] = 1.0
         return stats
 
-    def fit(self, dataset: AggregatedDataset, n_updates: int = 1) -> BC:
+    def fit(self, dataset: AggregatedDataset | Any, n_updates: int = 1) -> BC:
         """Train on a given dataset of (observation, expert action) pairs, with no env steps.
 
         The dataset becomes this trainer's D; each of the ``n_updates`` counts as a round
         (one learner update, evaluation, logging and best-policy selection).
 
         Args:
-            dataset: Demonstrations, in this trainer's observation and action spaces.
+            dataset: Demonstrations, in this trainer's observation and action spaces: an
+                :class:`~dagger_gym.data.AggregatedDataset`, a ``minari.MinariDataset`` or the
+                id of a local Minari dataset (``pip install "dagger-gym[minari]"``).
             n_updates: Learner updates (rounds) to run.
 
         Returns:
             self.
         """
+        if not isinstance(dataset, AggregatedDataset):  # a minari.MinariDataset or a Minari id
+            dataset = AggregatedDataset.from_minari(
+                dataset, self.observation_space, self.action_space
+            )
         if len(dataset) == 0:
             raise ValueError("BC.fit got an empty dataset: collect or load demonstrations first.")
+        check_dataset_fits(
+            dataset,
+            self.observation_space,
+            self.action_space,
+            source="The dataset given to BC.fit",
+        )
         if n_updates < 1:
             raise ValueError(f"n_updates must be at least 1, got {n_updates}.")
         self.dataset = dataset
@@ -66,7 +80,7 @@ class BC(ImitationAlgorithm):
             stats.update(self._evaluate_round())
             stats.update({"round": self._round, "expert_labels": len(dataset)})
             self.round_history.append(stats)
-            self._log_round(stats, 1)
+            log_round(self, stats, 1)
         if self.return_best and self._best_state is not None:
-            self.policy.load_state_dict(self._best_state)
+            self._restore_policy(self._best_state)
         return self

@@ -15,7 +15,7 @@ __all__ = ["DAgger"]
 class DAgger(ImitationAlgorithm):
     """DAgger (Algorithm 4.1): run pi_i = beta_i pi* + (1 - beta_i) pi_hat_i, aggregate, refit.
 
-    Round i collects ``rollout_steps`` steps in which, per env and per step, the expert's
+    Round i collects ``steps_per_round`` steps in which, per env and per step, the expert's
     action is executed with probability beta_i and the learner's otherwise; every visited
     state is labelled with the expert's action and added to D; the online learner (by default
     warm-started Follow-the-Leader) then chooses pi_hat_(i+1) from D. The best round's policy
@@ -32,7 +32,7 @@ class DAgger(ImitationAlgorithm):
 
     Example:
         >>> from dagger_gym.trainers import DAgger
-        >>> model = DAgger("MlpPolicy", "CartPole-v1", rollout_steps=500).learn(2_000)
+        >>> model = DAgger("MlpPolicy", "CartPole-v1", steps_per_round=500).learn(2_000)
     """
 
     def __init__(

@@ -18,7 +18,8 @@ import numpy as np
 import torch
 
 from dagger_gym.policies import MixturePolicy
-from dagger_gym.trainers.base import ImitationAlgorithm, fit_each_round
+from dagger_gym.trainers.arguments import refuse_hedge
+from dagger_gym.trainers.base import ImitationAlgorithm, round_only_defaults
 
 __all__ = ["MixtureTrainer"]
 
@@ -52,7 +53,8 @@ class MixtureTrainer(ImitationAlgorithm):
             raise ValueError(f"alpha must lie in (0, 1], got {alpha}.")
         self.alpha = float(alpha)
         self.warm_start = warm_start
-        super().__init__(policy, env, expert, **fit_each_round(kwargs))
+        refuse_hedge(type(self).__name__, kwargs.get("learner"))
+        super().__init__(policy, env, expert, **round_only_defaults(kwargs))
 
     # ------------------------------------------------------------------ the mixture policy
     def _setup_model(self) -> None:
@@ -73,6 +75,11 @@ class MixtureTrainer(ImitationAlgorithm):
         if self.warm_start and mixture.n_components:
             component.load_state_dict(mixture.components[-1].state_dict())
         return component
+
+    def _trained_module(self) -> tuple[torch.nn.Module, torch.optim.Optimizer | None]:
+        """A new component each round, trained on that round's data only."""
+        component = self._new_component()
+        return component, component.optimizer
 
     def _sync_policy_kwargs(self) -> None:
         """Keep ``policy_kwargs`` describing the current mixture, so that ``load`` rebuilds it."""
@@ -98,15 +105,14 @@ class MixtureTrainer(ImitationAlgorithm):
         if from_expert.all():
             return labels, from_expert
         actions = mixture.predict_components(
-            obs, indices, deterministic=self.deterministic_rollouts
+            obs, indices, deterministic=self.deterministic_collection
         )
         return self._mix(labels, actions, from_expert), from_expert
 
     def _update_policy(self, new_indices: np.ndarray) -> dict[str, float]:
         """Fit a new component on D_n only, then mix it in (:meth:`_mix_in`)."""
         assert self.dataset is not None and self.learner is not None
-        component = self._new_component()
-        self._attach_learner(component, component.optimizer)
+        component = self._attach_learner()
         stats = self.learner.update(self.dataset, new_indices, self._round)
         self._mix_in(component)
         self._sync_policy_kwargs()

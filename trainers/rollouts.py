@@ -9,6 +9,7 @@ A step's cost is ``info["cost"]`` when the env reports one, and minus its reward
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -20,7 +21,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from dagger_gym.data import AggregatedDataset
 from dagger_gym.experts import Expert
 from dagger_gym.learners import cost_sensitive_losses
-from dagger_gym.wrappers import EXPERT_ACTION_KEY, CloneState, QueryExpert
+from dagger_gym.wrappers import CloneState, QueryExpert, expert_action_from
 
 __all__ = ["ClonedRollouts", "Continuation", "CostToGo"]
 
@@ -49,7 +50,7 @@ class CostToGo:
         self.envs.reset()  # the checkers and OrderEnforcing want a reset before any step
         self.n_copies = n_copies
         self.horizon = horizon
-        self.rollout_steps = 0
+        self.simulated_steps = 0
         """Env steps spent on rollouts so far (all copies)."""
 
     def estimate(
@@ -73,7 +74,7 @@ class CostToGo:
         steps = 0
         while True:
             obs, rewards, dones, infos = self.envs.step(actions)
-            self.rollout_steps += int(alive.sum())
+            self.simulated_steps += int(alive.sum())
             step_costs = np.array(
                 [info.get("cost", -reward) for info, reward in zip(infos, rewards, strict=True)]
             )
@@ -82,7 +83,12 @@ class CostToGo:
             steps += 1
             if not alive.any() or (self.horizon is not None and steps > self.horizon):
                 return costs.astype(np.float32)
-            labels = np.stack([np.asarray(info[EXPERT_ACTION_KEY]) for info in infos])
+            labels = np.stack(
+                [
+                    np.asarray(expert_action_from(info, f"rollout env {i}"))
+                    for i, info in enumerate(infos)
+                ]
+            )
             actions = continuation(obs, labels)
 
     def close(self) -> None:
@@ -117,7 +123,7 @@ class ClonedRollouts:
     @classmethod
     def wrap_training_env(cls, env: gym.Env[Any, Any], expert: Expert) -> gym.Env[Any, Any]:
         """Label with the expert and make the env cloneable (for the rollouts)."""
-        return CloneState(QueryExpert(env, expert))
+        return CloneState(QueryExpert(env, expert, defer_errors=True))
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_cost_to_go"]  # type: ignore[misc]
@@ -153,13 +159,46 @@ class ClonedRollouts:
         if self.tie_break:
             # Where actions tie (a strong expert recovers from any one action), the expert's
             # own choice is as good as any: prefer it, by a margin far below any real gap.
-            labels = self._labels[env_indices]  # type: ignore[attr-defined]
+            labels = self.collector.labels[env_indices]  # type: ignore[attr-defined]
             costs += self.tie_break * (np.arange(costs.shape[1]) != labels[:, None])
         return costs
 
     def _rollout_copies(self) -> int:
         """Env copies per estimate: one per action (every action is scored)."""
         return int(self.action_space.n)  # type: ignore[attr-defined]
+
+    def _rollout_share(self) -> float:
+        """The share of visited states whose costs are estimated by rollouts."""
+        raise NotImplementedError
+
+    def _rollout_length(self) -> int:
+        """Steps of one rollout at most: the horizon plus the first action, or an episode."""
+        if self.rollout_horizon is not None:
+            return self.rollout_horizon + 1
+        spec = self.env.get_attr("spec", [0])[0] if self.env is not None else None  # type: ignore[attr-defined]
+        return int(getattr(spec, "max_episode_steps", None) or 1000)
+
+    def _before_learn(self, total_timesteps: int) -> None:
+        """Say how many steps the rollouts will simulate: they dominate the run's cost."""
+        super()._before_learn(total_timesteps)  # type: ignore[misc]
+        share = self._rollout_share()
+        if share <= 0.0:
+            return
+        budget = total_timesteps - self.num_timesteps  # type: ignore[attr-defined]
+        per_step = share * self._rollout_copies() * self._rollout_length()
+        message = (
+            f"{type(self).__name__}: about {int(budget * per_step):,} simulated steps for "
+            f"{budget:,} collected steps ({per_step:.1f} per step: {share:g} of the visited "
+            f"states x {self._rollout_copies()} actions x up to {self._rollout_length()} steps)"
+        )
+        if self.verbose >= 1:  # type: ignore[attr-defined]
+            print(message + ".")
+        if per_step > 10.0:
+            warnings.warn(
+                message + ". Lower the share of states with rollouts or the rollout_horizon "
+                "to make it cheaper.",
+                stacklevel=3,
+            )
 
     def _rollouts(self) -> CostToGo:
         if self._cost_to_go is None:

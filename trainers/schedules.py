@@ -9,8 +9,9 @@ plain number, or any callable ``round -> beta``.
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Callable
+
+from dagger_gym.naming import did_you_mean
 
 __all__ = ["BetaSchedule", "make_beta_schedule"]
 
@@ -67,14 +68,24 @@ def make_beta_schedule(schedule: str | float | BetaSchedule) -> BetaSchedule:
     name, _, argument = schedule.partition(":")
     name = name.strip().lower()
     if name not in _NAMES:
-        close = difflib.get_close_matches(name, _NAMES, n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(name, _NAMES)
         raise ValueError(
             f"Unknown beta schedule {schedule!r}.{hint} Use 'indicator', 'exponential:p', "
             "'linear:N', 'constant:b', a number in [0, 1], or a callable round -> beta."
         )
     defaults = {"indicator": None, "exponential": 0.5, "linear": 10.0, "constant": None}
-    parameter = float(argument) if argument else defaults[name]
+    try:
+        parameter = float(argument) if argument.strip() else defaults[name]
+    except ValueError:
+        example = {"exponential": "'exponential:0.5'", "linear": "'linear:10'"}.get(
+            name, "'constant:0.5'"
+        )
+        raise ValueError(
+            f"The parameter of the beta schedule {schedule!r} is not a number: write e.g. "
+            f"{example}."
+        ) from None
+    if name == "indicator" and argument.strip():
+        raise ValueError(f"The 'indicator' schedule takes no parameter, got {schedule!r}.")
     if name == "constant" and (parameter is None or not 0.0 <= parameter <= 1.0):
         raise ValueError(f"A constant beta must lie in [0, 1], got {schedule!r}.")
     if name == "exponential" and not 0.0 <= parameter <= 1.0:  # type: ignore[operator]

@@ -17,6 +17,8 @@ from dagger_gym.trainers.rollouts import ClonedRollouts
 __all__ = ["SEARN"]
 
 _COST_ESTIMATES = ("rollout", "expert")
+_ROLLOUT_COST = 4.0
+"""Simulated steps per collected step that the default ``rollout_fraction`` aims at."""
 
 
 class SEARN(ClonedRollouts, MixtureTrainer):
@@ -39,8 +41,14 @@ class SEARN(ClonedRollouts, MixtureTrainer):
         alpha: The mixing rate (the reference compares 1, 0.8, 0.4 and 0.1).
         cost_estimate: ``"rollout"`` or ``"expert"``.
         rollout_fraction: The share of visited states at which costs are estimated by rollouts
-            (the others are not used: SEARN needs a cost vector per example).
-        rollout_horizon: Rollout length after the first action (None: to the episode's end).
+            (the others are not used: SEARN needs a cost vector per example). None (default):
+            chosen so that a round simulates about 4 steps per step it collects, i.e.
+            ``4 / (n_actions * (rollout_horizon + 1))`` (CartPole: 0.095), keeping a round
+            within a few times the cost of a DAgger round; ``learn`` prints the expected
+            number of simulated steps (``verbose=1``) and warns when it exceeds 10 per step.
+        rollout_horizon: Rollout length after the first action (default 20: a truncated
+            cost-to-go, which sees the consequences of an action within 20 steps; None: to the
+            episode's end, exact but costing a whole episode per action and visited state).
         tie_break: Cost added to every action but the expert's, far below real cost gaps, so
             that where all actions tie the expert's choice is learned (0 disables it).
         **kwargs: See :class:`~dagger_gym.trainers.mixture.MixtureTrainer`.
@@ -56,8 +64,8 @@ class SEARN(ClonedRollouts, MixtureTrainer):
         expert: Any = None,
         alpha: float = 0.1,
         cost_estimate: str = "rollout",
-        rollout_fraction: float = 1.0,
-        rollout_horizon: int | None = None,
+        rollout_fraction: float | None = None,
+        rollout_horizon: int | None = 20,
         tie_break: float = 1e-3,
         **kwargs: Any,
     ) -> None:
@@ -65,23 +73,31 @@ class SEARN(ClonedRollouts, MixtureTrainer):
             raise ValueError(
                 f"cost_estimate must be one of {_COST_ESTIMATES}, got {cost_estimate!r}."
             )
-        if not 0.0 < rollout_fraction <= 1.0:
-            raise ValueError(f"rollout_fraction must lie in (0, 1], got {rollout_fraction}.")
+        if rollout_fraction is not None and not 0.0 < rollout_fraction <= 1.0:
+            raise ValueError(
+                f"rollout_fraction must lie in (0, 1] or be None, got {rollout_fraction}."
+            )
         self.cost_estimate = cost_estimate
         self.rollout_fraction = rollout_fraction
         self.rollout_horizon = rollout_horizon
         self.tie_break = tie_break
         super().__init__(policy, env, expert, alpha=alpha, **kwargs)
+        if self.rollout_fraction is None and kwargs.get("_init_setup_model", True):
+            length = self._rollout_length()
+            n_actions = self._rollout_copies()
+            self.rollout_fraction = min(1.0, _ROLLOUT_COST / (n_actions * length))
+
+    def _rollout_share(self) -> float:
+        return 0.0 if self.cost_estimate == "expert" else float(self.rollout_fraction or 0.0)
 
     # ------------------------------------------------------------------ costs
-    def _record(self, obs: Any, labels: np.ndarray) -> None:
-        assert self.dataset is not None
+    def _record(self, obs: Any, labels: np.ndarray, keep: np.ndarray) -> None:
         n_actions = int(self.action_space.n)  # type: ignore[attr-defined]
         if self.cost_estimate == "expert":
-            mask = np.ones(len(labels), dtype=bool)
-            costs = 1.0 - np.eye(n_actions, dtype=np.float32)[labels]
+            mask = keep
+            costs = 1.0 - np.eye(n_actions, dtype=np.float32)[labels[mask]]
         else:
-            mask = self._rng.random(len(labels)) < self.rollout_fraction
+            mask = (self._rng.random(len(labels)) < self.rollout_fraction) & keep
             if not mask.any():
                 return
             costs = self._rollout_costs(np.flatnonzero(mask), self._continuation)

@@ -9,15 +9,26 @@ are read with ``yaml.safe_load``; nothing in them is executed.
 
 from __future__ import annotations
 
-import difflib
 import inspect
+import warnings
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-__all__ = ["RUN_KEYS", "ZooError", "available_algos", "load_hyperparams", "parse_overrides"]
+from dagger_gym.naming import did_you_mean
+
+__all__ = [
+    "RUN_KEYS",
+    "ZooError",
+    "available_algos",
+    "check_keys",
+    "check_types",
+    "load_hyperparams",
+    "parse_overrides",
+    "read_zoo",
+]
 
 RUN_KEYS = ("policy", "n_timesteps", "env_kwargs")
 """Keys of a zoo entry that configure the run rather than the trainer's constructor."""
@@ -43,8 +54,7 @@ def read_zoo(algo: str, conf_file: str | Path | None = None) -> dict[str, Any]:
     if not path.exists():
         if conf_file is not None:
             raise ZooError(f"The config file {path} does not exist.")
-        close = difflib.get_close_matches(algo, available_algos(), n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(algo, available_algos())
         raise ZooError(f"No zoo file for the algorithm {algo!r}.{hint} Known: {available_algos()}.")
     with open(path, encoding="utf-8") as handle:
         content = yaml.safe_load(handle) or {}
@@ -79,15 +89,15 @@ def load_hyperparams(
         The hyperparameters (a new dict).
 
     Raises:
-        ZooError: For a missing file, an entry that is not a mapping, or unknown keys.
+        ZooError: For a missing file, an entry that is not a mapping, unknown keys, or values
+            of a type the constructor's annotation excludes.
     """
     zoo = read_zoo(algo, conf_file)
     if variant is not None:
         key = f"{env_id}@{variant}"
         if key not in zoo:
             known = sorted(k.split("@", 1)[1] for k in zoo if k.startswith(f"{env_id}@"))
-            close = difflib.get_close_matches(variant, known, n=1)
-            hint = f" Did you mean {close[0]!r}?" if close else ""
+            hint = did_you_mean(variant, known)
             raise ZooError(
                 f"The zoo for {algo!r} has no variant {variant!r} of {env_id!r}.{hint} "
                 f"Variants: {known or 'none'}."
@@ -103,22 +113,135 @@ def load_hyperparams(
         raise ZooError(
             f"The zoo entry {env_id!r} of {algo!r} must be a mapping of hyperparameters."
         )
-    params = {**entry, **(overrides or {})}
+    where = f"{algo} on {env_id}"
+    params = {**_renamed_keys(entry, where), **_renamed_keys(overrides or {}, where)}
     if trainer is not None:
-        check_keys(params, trainer, f"{algo} on {env_id}")
+        check_keys(params, trainer, where)
+        params = check_types(params, trainer, where)
     return params
+
+
+def _renamed_keys(params: dict[str, Any], where: str) -> dict[str, Any]:
+    """Old argument names (``rollout_steps``) under their new ones, as the trainers accept them."""
+    from dagger_gym.trainers.arguments import RENAMED
+
+    renamed: dict[str, Any] = {}
+    for key, value in params.items():
+        new = RENAMED.get(key)
+        if new is None:
+            renamed[key] = value
+            continue
+        if new in params:
+            raise ZooError(f"{where} sets both {key!r} and its new name {new!r}; keep {new!r}.")
+        warnings.warn(f"{key!r} ({where}) is now called {new!r}.", DeprecationWarning, stacklevel=3)
+        renamed[new] = value
+    return renamed
 
 
 def check_keys(params: dict[str, Any], trainer: type, where: str) -> None:
     """Raise :class:`ZooError` for a key that is neither a run key nor a constructor argument."""
+    from dagger_gym.trainers.arguments import RENAMED
+
     valid = set(RUN_KEYS) | _constructor_arguments(trainer)
     for key in params:
         if key not in valid:
-            close = difflib.get_close_matches(key, sorted(valid), n=1)
-            hint = f" Did you mean {close[0]!r}?" if close else ""
+            hint = did_you_mean(key, sorted(valid))
+            formers = [name for name in sorted(RENAMED) if did_you_mean(key, [name])]
+            if not hint and formers:  # a misspelt old name: point at its new one
+                hint = f" Did you mean {RENAMED[formers[0]]!r} (formerly {formers[0]!r})?"
             raise ZooError(
                 f"Unknown hyperparameter {key!r} for {where}.{hint} Valid keys: {sorted(valid)}."
             )
+
+
+# The annotation words a YAML scalar can satisfy; any other word (a class, ``Any``) disables the
+# check for that argument, since the constructor then knows better what it accepts.
+_SCALAR_TYPES: dict[str, tuple[type, ...]] = {
+    "int": (int,),
+    "float": (int, float),
+    "bool": (bool,),
+    "str": (str,),
+    "None": (type(None),),
+    "Callable": (),
+}
+
+
+def check_types(params: dict[str, Any], trainer: type, where: str) -> dict[str, Any]:
+    """Check values against the constructor's scalar annotations (``int``, ``float | None``, ...).
+
+    YAML 1.1 reads ``1e-3`` as a string and ``!!float 1e4`` as a float: a string that is a number
+    where a float is expected, and a whole float where an int is expected, are converted.
+
+    Args:
+        params: The hyperparameters.
+        trainer: The trainer class whose ``__init__`` annotations are read.
+        where: What to name in messages (``"dagger on CartPole-v1"``).
+
+    Returns:
+        The hyperparameters, converted where that is safe (a new dict).
+
+    Raises:
+        ZooError: For a value of a type the argument does not accept.
+    """
+    checked = dict(params)
+    annotations = _constructor_annotations(trainer)
+    for key, value in params.items():
+        allowed = _allowed_types(annotations.get(key))
+        if allowed is None:
+            continue
+        converted = _convert(value, allowed)
+        if converted is _REFUSED:
+            raise ZooError(
+                f"The hyperparameter {key}={value!r} of {where} must be of type "
+                f"{annotations[key]}, got a {type(value).__name__}."
+            )
+        checked[key] = converted
+    return checked
+
+
+_REFUSED = object()
+
+
+def _convert(value: Any, allowed: tuple[type, ...]) -> Any:
+    if isinstance(value, bool):  # bool is an int subclass: accept it only where bool is asked
+        return value if bool in allowed else _REFUSED
+    if isinstance(value, allowed):
+        return value
+    if float in allowed and isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return _REFUSED
+    if int in allowed and isinstance(value, float) and value.is_integer():
+        return int(value)
+    return _REFUSED
+
+
+def _allowed_types(annotation: str | None) -> tuple[type, ...] | None:
+    if annotation is None:
+        return None
+    words = [word.strip() for word in annotation.split("|")]
+    allowed: tuple[type, ...] = ()
+    for word in words:
+        base = word.split("[", 1)[0].strip()
+        if base not in _SCALAR_TYPES:
+            return None
+        allowed += _SCALAR_TYPES[base]
+    return allowed
+
+
+def _constructor_annotations(trainer: type) -> dict[str, str]:
+    found: dict[str, str] = {}
+    for klass in inspect.getmro(trainer):
+        if klass.__module__.startswith("stable_baselines3"):
+            break
+        if "__init__" not in vars(klass):
+            continue
+        for name, parameter in inspect.signature(vars(klass)["__init__"]).parameters.items():
+            if parameter.annotation is not parameter.empty and name not in found:
+                annotation = parameter.annotation
+                found[name] = annotation if isinstance(annotation, str) else repr(annotation)
+    return found
 
 
 def _constructor_arguments(trainer: type) -> set[str]:
@@ -141,12 +264,25 @@ def parse_overrides(pairs: list[str]) -> dict[str, Any]:
     """Parse ``key=value`` strings (values read as YAML: numbers, lists, dicts, booleans).
 
     Raises:
-        ZooError: For an item without ``=``.
+        ZooError: For an item without ``=`` or a key, a value that is not valid YAML, or a key
+            given twice.
     """
     overrides: dict[str, Any] = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
+        key = key.strip()
         if not sep or not key:
-            raise ZooError(f"Hyperparameter overrides are key=value, got {pair!r}.")
-        overrides[key.strip()] = yaml.safe_load(value)
+            raise ZooError(
+                f"Hyperparameter overrides are key=value (e.g. rollout_steps=500), got {pair!r}."
+            )
+        if key in overrides:
+            raise ZooError(f"The hyperparameter {key!r} is given twice ({pair!r}); give it once.")
+        try:
+            overrides[key] = yaml.safe_load(value)
+        except yaml.YAMLError as error:
+            reason = str(error).splitlines()[0]
+            raise ZooError(
+                f"The value of {pair!r} is not valid YAML ({reason}); write e.g. "
+                "learner_kwargs={gradient_steps: 20} or net_arch=[64, 64]."
+            ) from None
     return overrides

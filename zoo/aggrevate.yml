@@ -3,13 +3,13 @@
 default:
   policy: MlpPolicy
   n_timesteps: !!float 1e4
-  rollout_steps: 1000
+  steps_per_round: 1000
   sample_probability: 0.1
 
 CartPole-v1:
   policy: MlpPolicy
   n_timesteps: 5000
-  rollout_steps: 1000
+  steps_per_round: 1000
   sample_probability: 0.1
   rollout_horizon: 100
   n_eval_episodes: 5

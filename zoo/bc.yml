@@ -3,12 +3,12 @@
 default:
   policy: MlpPolicy
   n_timesteps: !!float 1e4
-  rollout_steps: 1000
+  steps_per_round: 1000
 
 CartPole-v1:
   policy: MlpPolicy
   n_timesteps: 2000
-  rollout_steps: 250
+  steps_per_round: 250
   n_eval_episodes: 10
   learner_kwargs:
     gradient_steps: 500
@@ -16,7 +16,7 @@ CartPole-v1:
 Pendulum-v1:
   policy: MlpPolicy
   n_timesteps: 12000
-  rollout_steps: 2000
+  steps_per_round: 2000
   n_eval_episodes: 10
   learner_kwargs:
     gradient_steps: 2000
@@ -24,17 +24,17 @@ Pendulum-v1:
 MountainCar-v0:
   policy: MlpPolicy
   n_timesteps: 6000
-  rollout_steps: 1000
+  steps_per_round: 1000
 
 MountainCarContinuous-v0:
   policy: MlpPolicy
   n_timesteps: 6000
-  rollout_steps: 1000
+  steps_per_round: 1000
 
 Acrobot-v1:
   policy: MlpPolicy
   n_timesteps: 6000
-  rollout_steps: 1000
+  steps_per_round: 1000
 
 # Handwriting (reference Figure 12; set DAGGER_GYM_OCR_DATA to ocr_letters.npz, see README).
 # "Supervised": the true previous letter in training; the model's own at test time.
@@ -45,7 +45,7 @@ DaggerGym/Handwriting-v0:
   env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
   eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
   n_envs: 8
-  rollout_steps: 47000        # about one pass over the training words (folds 0-8) per round
+  steps_per_round: 47000        # about one pass over the training words (folds 0-8) per round
   n_timesteps: 940000         # 20 rounds, as in the reference's Figure 12
   n_eval_episodes: all        # every word of the test fold, once
   n_eval_envs: 1
@@ -60,7 +60,7 @@ DaggerGym/Handwriting-v0@nostructure:
   env_kwargs: {history: 0, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
   eval_env_kwargs: {history: 0, folds: [9], word_order: sequential}
   n_envs: 8
-  rollout_steps: 47000        # about one pass over the training words (folds 0-8) per round
+  steps_per_round: 47000        # about one pass over the training words (folds 0-8) per round
   n_timesteps: 940000         # 20 rounds, as in the reference's Figure 12
   n_eval_episodes: all        # every word of the test fold, once
   n_eval_envs: 1

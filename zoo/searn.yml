@@ -3,14 +3,14 @@
 default:
   policy: MlpPolicy
   n_timesteps: !!float 1e4
-  rollout_steps: 1000
+  steps_per_round: 1000
   alpha: 0.1
   cost_estimate: rollout
 
 CartPole-v1:
   policy: MlpPolicy
   n_timesteps: 1500
-  rollout_steps: 500
+  steps_per_round: 500
   alpha: 0.5
   # rollouts of 500-step episodes for every visited state are dear: the cheap costs (0 for
   # the expert's action, 1 for the others); use cost_estimate=rollout with rollout_horizon=50
@@ -29,7 +29,7 @@ DaggerGym/Handwriting-v0:
   env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
   eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
   n_envs: 8
-  rollout_steps: 47000        # about one pass over the training words (folds 0-8) per round
+  steps_per_round: 47000        # about one pass over the training words (folds 0-8) per round
   n_timesteps: 940000         # 20 rounds, as in the reference's Figure 12
   n_eval_episodes: all        # every word of the test fold, once
   n_eval_envs: 1
@@ -45,7 +45,7 @@ DaggerGym/Handwriting-v0@alpha1:
   env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
   eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
   n_envs: 8
-  rollout_steps: 47000        # about one pass over the training words (folds 0-8) per round
+  steps_per_round: 47000        # about one pass over the training words (folds 0-8) per round
   n_timesteps: 940000         # 20 rounds, as in the reference's Figure 12
   n_eval_episodes: all        # every word of the test fold, once
   n_eval_envs: 1
@@ -61,7 +61,7 @@ DaggerGym/Handwriting-v0@alpha0.8:
   env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
   eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
   n_envs: 8
-  rollout_steps: 47000        # about one pass over the training words (folds 0-8) per round
+  steps_per_round: 47000        # about one pass over the training words (folds 0-8) per round
   n_timesteps: 940000         # 20 rounds, as in the reference's Figure 12
   n_eval_episodes: all        # every word of the test fold, once
   n_eval_envs: 1
@@ -77,7 +77,7 @@ DaggerGym/Handwriting-v0@alpha0.1:
   env_kwargs: {history: 1, folds: [0, 1, 2, 3, 4, 5, 6, 7, 8]}
   eval_env_kwargs: {history: 1, folds: [9], word_order: sequential}
   n_envs: 8
-  rollout_steps: 47000        # about one pass over the training words (folds 0-8) per round
+  steps_per_round: 47000        # about one pass over the training words (folds 0-8) per round
   n_timesteps: 940000         # 20 rounds, as in the reference's Figure 12
   n_eval_episodes: all        # every word of the test fold, once
   n_eval_envs: 1

@@ -5,28 +5,31 @@ dtype (uint8 images stay uint8, so a million 84x84 frames cost 7 GB and not 28 G
 observations held key by key, and per-sample bookkeeping: the round, episode and step a sample
 comes from, a weight, and optionally a cost vector (one cost per action, for the cost-sensitive
 reductions: SEARN, AggreVaTe). Saved with ``numpy.savez`` and read with
-``numpy.load(allow_pickle=False)``: a dataset file never runs code.
+``numpy.load(allow_pickle=False)``: a dataset file never runs code (:mod:`dagger_gym.data.io`);
+every file is checked on load (:mod:`dagger_gym.data.validation`); Minari export and import
+live in :mod:`dagger_gym.data.minari_export`.
 """
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from types import EllipsisType
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
 
+from dagger_gym.data.errors import DatasetError
+from dagger_gym.data.io import read_dataset_file, write_dataset_file
+from dagger_gym.data.spaces import leaf_layout, observation_layout
+from dagger_gym.data.validation import DatasetArrays
+
+if TYPE_CHECKING:
+    import minari
+
 __all__ = ["AggregatedDataset", "DatasetError"]
-
-_FORMAT_VERSION = 1
-_META_FIELDS = ("round", "episode", "step", "weight")
-
-
-class DatasetError(ValueError):
-    """A dataset file or a batch of samples that does not fit the dataset."""
 
 
 class _Column:
@@ -49,33 +52,21 @@ class _Column:
         self.data[self.size : needed] = values
         self.size = needed
 
+    @classmethod
+    def holding(cls, values: np.ndarray, dtype: np.dtype[Any]) -> _Column:
+        """A column that takes ``values`` over without a copy (loading doubles no memory)."""
+        column = cls(values.shape[1:], dtype, capacity=0)
+        data = np.ascontiguousarray(values, dtype=column.dtype)
+        # truncate() then extend() writes in place: a read-only buffer must be copied first.
+        column.data = data if data.flags.writeable else data.copy()
+        column.size = len(values)
+        return column
+
     def view(self) -> np.ndarray:
         return self.data[: self.size]
 
     def truncate(self, size: int) -> None:
         self.size = min(self.size, size)
-
-
-def _observation_layout(space: gym.Space[Any]) -> dict[str, tuple[tuple[int, ...], np.dtype[Any]]]:
-    """Key -> (shape, dtype) of the stored observation arrays ("" for a non-Dict space)."""
-    if isinstance(space, gym.spaces.Dict):
-        layout = {}
-        for key, subspace in space.spaces.items():
-            if isinstance(subspace, gym.spaces.Dict):
-                raise DatasetError(
-                    f"Nested Dict observation spaces are not supported (key {key!r})."
-                )
-            layout[key] = _leaf_layout(subspace)
-        return layout
-    return {"": _leaf_layout(space)}
-
-
-def _leaf_layout(space: gym.Space[Any]) -> tuple[tuple[int, ...], np.dtype[Any]]:
-    if isinstance(space, gym.spaces.Discrete):
-        return (), np.dtype(np.int64)
-    if space.shape is None or space.dtype is None:
-        raise DatasetError(f"Cannot store observations or actions of the space {space}.")
-    return tuple(space.shape), np.dtype(space.dtype)
 
 
 class AggregatedDataset:
@@ -101,9 +92,9 @@ class AggregatedDataset:
         self._is_dict = isinstance(observation_space, gym.spaces.Dict)
         self._obs = {
             key: _Column(shape, dtype)
-            for key, (shape, dtype) in _observation_layout(observation_space).items()
+            for key, (shape, dtype) in observation_layout(observation_space).items()
         }
-        action_shape, action_dtype = _leaf_layout(action_space)
+        action_shape, action_dtype = leaf_layout(action_space)
         self._actions = _Column(action_shape, action_dtype)
         self._meta = {
             "round": _Column((), np.dtype(np.int32)),
@@ -287,9 +278,12 @@ class AggregatedDataset:
             columns.append(self._costs)
         return columns
 
-    # ------------------------------------------------------------------ saving
+    # ------------------------------------------------------------------ files and exports
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the dataset atomically (a temporary file, then a rename).
+        """Write the dataset atomically (a uniquely named temporary file, fsync, then a rename).
+
+        Two processes saving to one path never corrupt it: the file is always one writer's
+        whole dataset.
 
         Args:
             path: Target file; ``.npz`` is appended when missing.
@@ -297,32 +291,7 @@ class AggregatedDataset:
         Returns:
             The path written.
         """
-        path = Path(path)
-        if path.suffix != ".npz":
-            path = path.with_name(path.name + ".npz")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        arrays: dict[str, np.ndarray] = {
-            f"obs/{key}": column.view() for key, column in self._obs.items()
-        }
-        arrays["actions"] = self.actions
-        arrays.update({f"meta/{name}": column.view() for name, column in self._meta.items()})
-        if self._costs is not None:
-            arrays["costs"] = self._costs.view()
-        header = {
-            "format_version": _FORMAT_VERSION,
-            "is_dict": self._is_dict,
-            "n_costs": self.n_costs,
-            "observation_space": _space_to_json(self.observation_space),
-            "action_space": _space_to_json(self.action_space),
-        }
-        arrays["header"] = np.array(json.dumps(header))
-        temporary = path.with_name(f".{path.name}.tmp")
-        with open(temporary, "wb") as handle:
-            np.savez(handle, **arrays)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(temporary, path)
-        return path
+        return write_dataset_file(self._arrays(), path)
 
     @classmethod
     def load(
@@ -330,91 +299,97 @@ class AggregatedDataset:
         path: str | os.PathLike[str],
         observation_space: gym.Space[Any] | None = None,
         action_space: gym.Space[Any] | None = None,
+        *,
+        n_costs: int | EllipsisType | None = ...,
     ) -> AggregatedDataset:
         """Read a dataset written by :meth:`save` (``allow_pickle=False``: no code runs).
+
+        The file is checked whole before anything is returned: its format, its header, the
+        presence, lengths, shapes and dtypes of its arrays, finite values, labels and discrete
+        observations inside their spaces (Box labels outside the bounds are kept: see
+        :func:`dagger_gym.data.spaces.first_outside`), and, when given, its fit to the
+        caller's spaces and cost-vector length (:func:`~dagger_gym.data.check_compatible`).
 
         Args:
             path: The ``.npz`` file.
             observation_space: The space to check the file against (and to use); default: the
                 space recorded in the file.
             action_space: Likewise for actions.
+            n_costs: The cost-vector length the caller needs (None: no costs); default: any.
 
         Returns:
             The dataset.
 
         Raises:
-            DatasetError: If the file is not a dataset or does not fit the given spaces.
+            FileNotFoundError: If there is no such file.
+            DatasetError: If the file is not a dataset, is damaged, or does not fit; the
+                message names the file and the problem.
         """
-        path = Path(path)
-        if not path.exists() and path.with_name(path.name + ".npz").exists():
-            path = path.with_name(path.name + ".npz")
-        with np.load(path, allow_pickle=False) as archive:
-            if "header" not in archive.files:
-                raise DatasetError(f"{path} is not a dagger-gym dataset (no header).")
-            header = json.loads(str(archive["header"]))
-            stored_obs_space = _space_from_json(header["observation_space"])
-            stored_action_space = _space_from_json(header["action_space"])
-            for given, stored, name in (
-                (observation_space, stored_obs_space, "observation"),
-                (action_space, stored_action_space, "action"),
-            ):
-                if given is not None and _leaf_signature(given) != _leaf_signature(stored):
-                    raise DatasetError(
-                        f"The dataset in {path} was collected with the {name} space {stored}, "
-                        f"which does not fit {given}; load it with an env of the same task."
-                    )
-            dataset = cls(
-                observation_space or stored_obs_space,
-                action_space or stored_action_space,
-                n_costs=header["n_costs"],
-            )
-            for key, column in dataset._obs.items():
-                column.extend(archive[f"obs/{key}"])
-            dataset._actions.extend(archive["actions"])
-            for name, column in dataset._meta.items():
-                column.extend(archive[f"meta/{name}"])
-            if dataset._costs is not None:
-                dataset._costs.extend(archive["costs"])
+        return cls._from_arrays(read_dataset_file(path, observation_space, action_space, n_costs))
+
+    def to_minari(
+        self, dataset_id: str, *, env_id: str | None = None, **minari_kwargs: Any
+    ) -> minari.MinariDataset:
+        """Export to a Minari dataset, one episode per (round, episode) (needs ``minari``).
+
+        See :func:`dagger_gym.data.minari_export.to_minari` for the layout.
+
+        Args:
+            dataset_id: The Minari id, ``(namespace/)name-v(version)``.
+            env_id: The Gymnasium id of the task, recorded so Minari can recover the env.
+            **minari_kwargs: Passed to ``minari.create_dataset_from_buffers`` (``author``,
+                ``algorithm_name``, ``code_permalink``, ``description``, ...).
+
+        Returns:
+            The Minari dataset.
+        """
+        from dagger_gym.data.minari_export import to_minari
+
+        return to_minari(self, dataset_id, env_id=env_id, **minari_kwargs)
+
+    @classmethod
+    def from_minari(
+        cls,
+        source: minari.MinariDataset | str,
+        observation_space: gym.Space[Any] | None = None,
+        action_space: gym.Space[Any] | None = None,
+    ) -> AggregatedDataset:
+        """Import a Minari dataset (one exported by :meth:`to_minari`, or any other).
+
+        See :func:`dagger_gym.data.minari_export.from_minari`.
+
+        Args:
+            source: A ``MinariDataset``, or the id of a local one.
+            observation_space: The space to check the data against (and to use).
+            action_space: Likewise for the labels.
+
+        Returns:
+            The dataset.
+        """
+        from dagger_gym.data.minari_export import from_minari
+
+        return cls._from_arrays(from_minari(source, observation_space, action_space))
+
+    def _arrays(self) -> DatasetArrays:
+        return DatasetArrays(
+            observation_space=self.observation_space,
+            action_space=self.action_space,
+            n_costs=self.n_costs,
+            observations={key: column.view() for key, column in self._obs.items()},
+            actions=self.actions,
+            meta={name: column.view() for name, column in self._meta.items()},
+            costs=self.costs,
+        )
+
+    @classmethod
+    def _from_arrays(cls, arrays: DatasetArrays) -> AggregatedDataset:
+        """A dataset holding checked columns (see :mod:`dagger_gym.data.validation`)."""
+        dataset = cls(arrays.observation_space, arrays.action_space, n_costs=arrays.n_costs)
+        for key, column in dataset._obs.items():
+            dataset._obs[key] = _Column.holding(arrays.observations[key], column.dtype)
+        dataset._actions = _Column.holding(arrays.actions, dataset._actions.dtype)
+        for name, column in dataset._meta.items():
+            dataset._meta[name] = _Column.holding(arrays.meta[name], column.dtype)
+        if dataset._costs is not None and arrays.costs is not None:
+            dataset._costs = _Column.holding(arrays.costs, dataset._costs.dtype)
         return dataset
-
-
-def _leaf_signature(space: gym.Space[Any]) -> Any:
-    return {key: (shape, str(dtype)) for key, (shape, dtype) in _observation_layout(space).items()}
-
-
-def _space_to_json(space: gym.Space[Any]) -> dict[str, Any]:
-    if isinstance(space, gym.spaces.Dict):
-        return {"type": "Dict", "spaces": {k: _space_to_json(s) for k, s in space.spaces.items()}}
-    if isinstance(space, gym.spaces.Box):
-        return {
-            "type": "Box",
-            "low": space.low.tolist(),
-            "high": space.high.tolist(),
-            "shape": list(space.shape),
-            "dtype": str(space.dtype),
-        }
-    if isinstance(space, gym.spaces.Discrete):
-        return {"type": "Discrete", "n": int(space.n), "start": int(space.start)}
-    if isinstance(space, gym.spaces.MultiDiscrete):
-        return {"type": "MultiDiscrete", "nvec": space.nvec.tolist()}
-    if isinstance(space, gym.spaces.MultiBinary):
-        return {"type": "MultiBinary", "n": list(space.shape)}
-    raise DatasetError(f"Cannot record the space {space} in a dataset file.")
-
-
-def _space_from_json(spec: dict[str, Any]) -> gym.Space[Any]:
-    kind = spec["type"]
-    if kind == "Dict":
-        return gym.spaces.Dict({k: _space_from_json(s) for k, s in spec["spaces"].items()})
-    if kind == "Box":
-        dtype = np.dtype(spec["dtype"])
-        low = np.asarray(spec["low"], dtype=dtype).reshape(spec["shape"])
-        high = np.asarray(spec["high"], dtype=dtype).reshape(spec["shape"])
-        return gym.spaces.Box(low, high, dtype=dtype)  # type: ignore[arg-type]
-    if kind == "Discrete":
-        return gym.spaces.Discrete(spec["n"], start=spec.get("start", 0))
-    if kind == "MultiDiscrete":
-        return gym.spaces.MultiDiscrete(spec["nvec"])
-    if kind == "MultiBinary":
-        return gym.spaces.MultiBinary(spec["n"])
-    raise DatasetError(f"Unknown space type {kind!r} in a dataset file.")

@@ -28,9 +28,11 @@ __all__ = [
     "ENV_VAR",
     "N_FOLDS",
     "N_LETTERS",
+    "OCR_CONTENT_SHA256",
     "OCR_SHA256",
     "SYNTHETIC_VOCABULARY",
     "OCRData",
+    "content_digest",
     "default_ocr_path",
     "load_ocr",
     "resolve_ocr_path",
@@ -41,15 +43,20 @@ __all__ = [
 ENV_VAR = "DAGGER_GYM_OCR_DATA"
 """The environment variable holding the path of ``ocr_letters.npz``."""
 OCR_SHA256 = "11eccb7e339d29aff441284cc5493fccaf5b2ed85291da1551fc8fc35e26ec78"
-"""The sha256 of the reference ``ocr_letters.npz``."""
+"""The sha256 of the reference ``ocr_letters.npz`` file."""
+OCR_CONTENT_SHA256 = "ccda47bb1d36f80ddf6081ec40c4e3b1b2f78acd988096d00f9c026aad523a74"
+"""The :func:`content_digest` of the reference data (what a conversion of ``letter.data`` gives)."""
 N_LETTERS = 26
 N_FOLDS = 10
 HEIGHT, WIDTH = 16, 8
 _KEYS = ("pixels", "labels", "word_lengths", "folds")
 
 _HELP = (
-    "The data are the OCR handwriting data set of Taskar, Guestrin & Koller (2003), "
-    "'letter.data', as converted to 'ocr_letters.npz' with the keys pixels (n_chars, 16) uint8 "
+    "The data are the OCR handwriting data set of Taskar, Guestrin & Koller (2003), distributed "
+    "as 'letter.data' (a tab-separated text file, one character a line: id, letter, next_id, "
+    "word_id, position, fold, then the 128 pixels p_0_0 .. p_15_7). Convert it once with "
+    "'dagger-gym data ocr letter.data -o ocr_letters.npz' (or "
+    "dagger_gym.datasets.convert_letter_data), giving the keys pixels (n_chars, 16) uint8 "
     "(numpy.packbits of the 16x8 images), labels (n_chars,), word_lengths (n_words,) and folds "
     f"(n_words,). Point the library at that file with the path argument or the environment "
     f"variable {ENV_VAR}; without it, dagger_gym.datasets.synthetic_ocr() (or "
@@ -269,13 +276,37 @@ def load_ocr(path: str | os.PathLike[str] | None = None, verify_checksum: bool =
         raise ValueError(f"{resolved}: {error}") from error
     if verify_checksum:
         digest = hashlib.sha256(raw).hexdigest()
-        if digest != OCR_SHA256:
+        # A conversion of letter.data holds the same arrays in a zip with other timestamps.
+        if digest != OCR_SHA256 and content_digest(data) != OCR_CONTENT_SHA256:
             raise _fail(
-                f"{resolved} has sha256 {digest}, not the reference {OCR_SHA256}: the file is "
-                "damaged or a different conversion. Fetch the reference file again, or pass "
-                "verify_checksum=False to use a conversion of your own."
+                f"{resolved} has sha256 {digest}, not the reference {OCR_SHA256}, and its arrays "
+                "differ from the reference's: the file is damaged or a different conversion. "
+                "Fetch or convert the file again, or pass verify_checksum=False to use a "
+                "conversion of your own."
             )
     return data
+
+
+def content_digest(data: OCRData) -> str:
+    """The sha256 of the arrays as ``ocr_letters.npz`` stores them (not of the file's bytes).
+
+    Two files written at different times (the zip records timestamps) from the same words share
+    this digest; the reference's is :data:`OCR_CONTENT_SHA256`.
+    """
+    digest = hashlib.sha256()
+    for name, array in _stored_arrays(data).items():
+        digest.update(f"{name}{array.dtype.str}{array.shape}".encode())
+        digest.update(np.ascontiguousarray(array).tobytes())
+    return digest.hexdigest()
+
+
+def _stored_arrays(data: OCRData) -> dict[str, np.ndarray]:
+    return {
+        "pixels": np.packbits(data.images.reshape(data.n_chars, HEIGHT * WIDTH), axis=1),
+        "labels": data.labels.astype("u1"),
+        "word_lengths": data.word_lengths.astype("<i4"),
+        "folds": data.folds.astype("u1"),
+    }
 
 
 def save_ocr(data: OCRData, path: str | os.PathLike[str]) -> Path:
@@ -289,15 +320,8 @@ def save_ocr(data: OCRData, path: str | os.PathLike[str]) -> Path:
         The path written.
     """
     path = Path(path)
-    pixels = np.packbits(data.images.reshape(data.n_chars, HEIGHT * WIDTH), axis=1)
     with path.open("wb") as handle:
-        np.savez_compressed(
-            handle,
-            pixels=pixels,
-            labels=data.labels.astype(np.uint8),
-            word_lengths=data.word_lengths.astype(np.int32),
-            folds=data.folds.astype(np.uint8),
-        )
+        np.savez_compressed(handle, **_stored_arrays(data))
     return path
 
 

@@ -9,9 +9,16 @@ from dagger_gym.experts.base import (
     as_expert,
     check_action_space,
 )
-from dagger_gym.experts.registry import expert_for, register_expert, shipped_expert_ids
+from dagger_gym.experts.registry import (
+    SHIPPED_EXPERTS,
+    expert_for,
+    register_expert,
+    shipped_expert_ids,
+    shipped_experts,
+)
 
 __all__ = [
+    "SHIPPED_EXPERTS",
     "CallableExpert",
     "EnvExpert",
     "Expert",
@@ -22,4 +29,5 @@ __all__ = [
     "expert_for",
     "register_expert",
     "shipped_expert_ids",
+    "shipped_experts",
 ]

@@ -13,11 +13,14 @@ here is an object with an ``action_space`` and a ``label`` method. Two kinds exi
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
+from dagger_gym.experts.checks import LabelProblem, WhereLabel, make_label_check, show_label
 
 __all__ = [
     "CallableExpert",
@@ -31,7 +34,13 @@ __all__ = [
 
 
 class ExpertError(ValueError):
-    """An expert that does not fit the env it labels (wrong space, actions outside the space)."""
+    """An expert that does not fit the env it labels, returned a bad label, or failed.
+
+    Raised for a wrong action space (at construction), for any label outside the action space
+    (at every query, not only the first), and by the trainer's labeller for an expert that
+    raised inside a VecEnv worker (with the worker's traceback). The message names the expert
+    and, where known, the env index, the step and the bad value.
+    """
 
 
 def _describe(space: gym.Space[Any]) -> str:
@@ -78,10 +87,13 @@ def check_action_space(expert: Expert, env_space: gym.Space[Any], where: str = "
 class Expert:
     """An expert policy pi* that labels the states the learner visits.
 
-    Subclasses implement :meth:`_label_batch` (observation experts) or override :meth:`label`
-    (privileged experts). The first labels an expert returns are checked against its action
-    space, so that an expert returning out-of-range actions fails at once with a clear message
-    rather than silently poisoning the aggregated dataset.
+    Subclasses implement :meth:`_label_batch` (observation experts) or :meth:`_label`
+    (privileged experts, with ``privileged = True``). Every label the public methods return is
+    checked against the action space, vectorised over the batch (:mod:`dagger_gym.experts.checks`
+    says what is refused), so that an expert returning a NaN, an out-of-range class or a badly
+    shaped label at its 10,000th query fails there, with a message naming the expert and the
+    value, rather than silently poisoning the aggregated dataset. ``Box`` labels outside the
+    bounds (finite ones) are clipped into them, with a warning the first time.
 
     Attributes:
         action_space: The space the expert's actions lie in.
@@ -97,12 +109,25 @@ class Expert:
         Args:
             action_space: The space its actions lie in; checked against every env it labels.
         """
-        if not isinstance(action_space, gym.Space):
-            raise TypeError(
-                f"An expert needs a gymnasium.spaces.Space as action_space, got {action_space!r}."
-            )
+        self._warned_clip = False
         self.action_space = action_space
-        self._checked = False
+
+    @property
+    def action_space(self) -> gym.Space[Any]:
+        """The space the expert's actions lie in (setting it rebuilds the label check)."""
+        return self._action_space
+
+    @action_space.setter
+    def action_space(self, space: gym.Space[Any]) -> None:
+        if not isinstance(space, gym.Space):
+            raise TypeError(
+                f"An expert needs a gymnasium.spaces.Space as action_space, got {space!r}."
+            )
+        self._action_space = space
+        self._label_check = make_label_check(space, self._warn_clipped).check
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(action_space={self.action_space})"
 
     def label(self, observation: Any, env: gym.Env[Any, Any] | None = None) -> Any:
         """The expert's action for one observation (and, for privileged experts, the env).
@@ -112,77 +137,121 @@ class Expert:
             env: The env the observation comes from; privileged experts read its true state.
 
         Returns:
-            One action of ``action_space``.
-        """
-        batch = _add_batch_dim(observation)
-        return self.label_batch(batch)[0]
+            One action of ``action_space``, in its dtype.
 
-    def label_batch(self, observations: Any) -> np.ndarray:
+        Raises:
+            ExpertError: If the label does not belong to the action space.
+        """
+        if self.privileged:
+            raw = np.asarray(self._label(observation, env))[None]
+        else:
+            raw = self._label_batch(_add_batch_dim(observation))
+        try:  # check_labels inlined: this runs at every env step under QueryExpert
+            return self._label_check(raw, 1)[0]
+        except LabelProblem as problem:
+            raise ExpertError(self._bad_label_message(problem, 1, None)) from None
+
+    def label_batch(self, observations: Any, where: WhereLabel | None = None) -> np.ndarray:
         """The expert's actions for a batch of observations (leading axis: the batch).
 
         Args:
             observations: An array (or a dict of arrays, for Dict spaces) with a batch axis.
+            where: Names a row of the batch in error messages (see :meth:`check_labels`).
 
         Returns:
             An array of actions, one row per observation.
-        """
-        actions = np.asarray(self._label_batch(observations))
-        actions = self._cast(actions)
-        if not self._checked:
-            self._check_actions(actions)
-        return actions
 
-    def _label_batch(self, observations: Any) -> np.ndarray:
+        Raises:
+            ExpertError: At the first label that does not belong to the action space.
+        """
+        n_rows = _batch_size(observations)
+        return self.check_labels(self._label_batch(observations), n_rows, where)
+
+    def _label_batch(self, observations: Any) -> Any:
         raise NotImplementedError(
             f"{type(self).__name__} is a privileged expert: it labels through label(obs, env)."
         )
 
-    def _cast(self, actions: np.ndarray) -> np.ndarray:
-        space = self.action_space
-        if isinstance(space, gym.spaces.Discrete):
-            if actions.ndim > 1:
-                actions = actions.reshape(actions.shape[0])
-            if np.issubdtype(actions.dtype, np.floating):
-                rounded = np.rint(actions)
-                if not np.allclose(rounded, actions):
-                    raise ExpertError(
-                        f"The expert returned non-integer actions {actions[:5]} for the discrete "
-                        f"space {space}; return integers 0..{space.n - 1}."
-                    )
-                actions = rounded
-            return actions.astype(np.int64)
-        if isinstance(space, gym.spaces.Box):
-            return actions.astype(space.dtype, copy=False).reshape((-1, *space.shape))
-        if isinstance(space, gym.spaces.MultiDiscrete | gym.spaces.MultiBinary):
-            return np.rint(actions).astype(np.int64).reshape((-1, *space.shape))
-        return actions
+    def _label(self, observation: Any, env: gym.Env[Any, Any] | None) -> Any:
+        raise NotImplementedError(
+            f"{type(self).__name__} sets privileged = True but does not implement _label(obs, "
+            "env); observation experts implement _label_batch(observations) instead."
+        )
 
-    def _check_actions(self, actions: np.ndarray) -> None:
-        for action in actions:
-            if not self.action_space.contains(action):
-                raise ExpertError(
-                    f"{type(self).__name__} returned the action {action!r}, which lies outside "
-                    f"its action space {_describe(self.action_space)}. Clip or map the expert's "
-                    "output into the env's action space (for Box spaces, np.clip to low/high)."
-                )
-        self._checked = True
+    def check_labels(
+        self, actions: Any, n_rows: int, where: WhereLabel | None = None
+    ) -> np.ndarray:
+        """Cast a batch of labels to the action space's dtype and check every one of them.
 
-    def check_label(self, action: Any) -> Any:
-        """Cast one action to the action space's dtype and, on the first query, check it.
+        Args:
+            actions: The labels, one row per observation.
+            n_rows: How many labels are due (the batch size of the observations).
+            where: Maps the row of a bad label (None: the whole batch) to a phrase for the
+                message, e.g. ``lambda row: f"for env {row} at VecEnv step 12"``.
+
+        Returns:
+            The labels as an array of the space's dtype, shape ``(n_rows, *space.shape)``
+            (``Box`` labels clipped into the bounds).
+
+        Raises:
+            ExpertError: At the first bad label, naming the expert, the label and its place.
+        """
+        try:
+            return self._label_check(actions, n_rows)
+        except LabelProblem as problem:
+            raise ExpertError(self._bad_label_message(problem, n_rows, where)) from None
+
+    def check_label(self, action: Any, where: str | None = None) -> Any:
+        """Cast one label to the action space's dtype and check it.
 
         Args:
             action: One action, as an expert computed it.
+            where: A phrase placing the label in error messages (``"at step 7 of env 2"``).
 
         Returns:
             The action in the space's dtype.
 
         Raises:
-            ExpertError: If the first action checked lies outside the action space.
+            ExpertError: If the action does not belong to the action space.
         """
-        action = self._cast(np.asarray(action)[None])
-        if not self._checked:
-            self._check_actions(action)
-        return action[0]
+        place = None if where is None else (lambda _row: where)
+        return self.check_labels(np.asarray(action)[None], 1, place)[0]
+
+    def _bad_label_message(
+        self, problem: LabelProblem, n_rows: int, where: WhereLabel | None
+    ) -> str:
+        if where is not None:
+            place = where(problem.row)
+        elif problem.row is None:
+            place = f"for a batch of {n_rows} observations"
+        elif n_rows == 1:
+            place = "for the observation"
+        else:
+            place = f"for observation {problem.row} of a batch of {n_rows}"
+        return (
+            f"{self!r} returned {show_label(problem.value)} {place}: {problem.reason}. An expert "
+            f"must return one action of {_describe(self.action_space)} per observation, at "
+            "every query: fix the expert, or map its output into the space (np.clip to "
+            "low/high for Box, integers in range for discrete spaces)."
+        )
+
+    def _warn_clipped(self, row: int, action: np.ndarray) -> None:
+        if self._warned_clip:
+            return
+        self._warned_clip = True
+        warnings.warn(
+            f"{self!r} returned {show_label(action)}, outside the bounds of "
+            f"{_describe(self.action_space)}; its Box labels are clipped into the bounds (the "
+            "env executes a clipped action too). This warning is shown once per expert.",
+            UserWarning,
+            stacklevel=5,
+        )
+
+
+def _batch_size(observations: Any) -> int:
+    if isinstance(observations, dict):
+        observations = next(iter(observations.values()))
+    return len(observations)
 
 
 def _add_batch_dim(observation: Any) -> Any:
@@ -219,6 +288,10 @@ class CallableExpert(Expert):
         self.function = function
         self.batched = batched
 
+    def __repr__(self) -> str:
+        name = getattr(self.function, "__qualname__", None) or repr(self.function)
+        return f"CallableExpert(function={name}, action_space={self.action_space})"
+
     def _label_batch(self, observations: Any) -> np.ndarray:
         if self.batched:
             return np.asarray(self.function(observations))
@@ -247,6 +320,9 @@ class SB3Expert(Expert):
         super().__init__(model.action_space)
         self.model = model
 
+    def __repr__(self) -> str:
+        return f"SB3Expert(model={type(self.model).__name__}, action_space={self.action_space})"
+
     def _label_batch(self, observations: Any) -> np.ndarray:
         actions, _ = self.model.predict(observations, deterministic=True)
         return np.asarray(actions)
@@ -261,24 +337,16 @@ class EnvExpert(Expert):
 
     privileged = True
 
-    def label(self, observation: Any, env: gym.Env[Any, Any] | None = None) -> Any:
-        """Ask the env for the expert's action in its current state.
-
-        Args:
-            observation: Unused; the env's true state decides.
-            env: The env whose ``unwrapped.expert_action()`` is called.
-
-        Returns:
-            The expert's action.
-        """
+    def _label(self, observation: Any, env: gym.Env[Any, Any] | None) -> Any:
+        """Ask the env for the expert's action in its current state (the observation is unused)."""
         if env is None:
             raise ExpertError(
                 "EnvExpert is privileged: it labels only with the env at hand. Wrap the env with "
                 "dagger_gym.wrappers.QueryExpert, or call label(obs, env)."
             )
-        return self.check_label(env.unwrapped.expert_action())  # type: ignore[attr-defined]
+        return env.unwrapped.expert_action()  # type: ignore[attr-defined]
 
-    def label_batch(self, observations: Any) -> np.ndarray:
+    def label_batch(self, observations: Any, where: WhereLabel | None = None) -> np.ndarray:
         """Privileged experts cannot label observations alone.
 
         Raises:

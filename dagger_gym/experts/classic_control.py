@@ -2,8 +2,8 @@
 
 Each expert is a closed-form control law on the observation alone (vectorised numpy, no access
 to the env), so it labels any batch of states a learner visits, in any process: the queryable
-expert pi* that DAgger's reduction needs (reference §3.3, Algorithm 4.1). Importing this module
-registers one expert per task with :func:`dagger_gym.experts.register_expert`.
+expert pi* that DAgger's reduction needs (reference §3.3, Algorithm 4.1). The table of which
+expert labels which task is :mod:`dagger_gym.experts.registry`; this module only defines them.
 
 The returns quoted in the docstrings are means over 100 episodes seeded 0..99 (unless a docstring
 says otherwise), measured with ``gymnasium.make(env_id)`` and its default time limit.
@@ -17,7 +17,6 @@ import gymnasium as gym
 import numpy as np
 
 from dagger_gym.experts.base import Expert
-from dagger_gym.experts.registry import register_expert
 
 __all__ = [
     "AcrobotExpert",
@@ -274,10 +273,3 @@ class AcrobotExpert(Expert):
         states = _as_batch(observations, 6, "Acrobot")
         pump = np.where(self.velocity_mix * states[:, 4] + states[:, 5] > 0.0, 2, 0)
         return np.where(self.energy(states) < self.energy_ceiling, pump, 1).astype(np.int64)
-
-
-register_expert("CartPole-v1", CartPoleExpert)
-register_expert("Pendulum-v1", PendulumExpert)
-register_expert("MountainCar-v0", MountainCarExpert)
-register_expert("MountainCarContinuous-v0", MountainCarContinuousExpert)
-register_expert("Acrobot-v1", AcrobotExpert)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import difflib
 from typing import Any
 
 from dagger_gym.learners.base import LossFunction, OnlineLearner
@@ -16,6 +15,7 @@ from dagger_gym.learners.losses import (
     imitation_losses,
 )
 from dagger_gym.learners.online import FTRL, FollowTheLeader, OnlineGradientDescent, WarmStartFTL
+from dagger_gym.naming import did_you_mean
 
 LEARNERS: dict[str, type[OnlineLearner]] = {
     "warm_ftl": WarmStartFTL,
@@ -47,8 +47,7 @@ def make_learner(learner: OnlineLearner | str | None, **kwargs: Any) -> OnlineLe
         return learner
     name = "warm_ftl" if learner is None else learner
     if name not in LEARNERS:
-        close = difflib.get_close_matches(str(name), list(LEARNERS), n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(name, LEARNERS)
         raise ValueError(f"Unknown learner {name!r}.{hint} Choose one of {sorted(LEARNERS)}.")
     return LEARNERS[name](**kwargs)
 

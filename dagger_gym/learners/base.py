@@ -19,12 +19,16 @@ import torch
 from torch import nn
 
 from dagger_gym.data import AggregatedDataset
-from dagger_gym.learners.losses import batch_to_torch, imitation_losses
+from dagger_gym.learners.batches import DatasetTensors
+from dagger_gym.learners.losses import imitation_losses
 
 __all__ = ["LossFunction", "OnlineLearner"]
 
 LossFunction = Callable[[nn.Module, dict[str, Any]], torch.Tensor]
 """Per-sample losses of a policy on a batch of torch tensors (``obs``, ``actions``, ...)."""
+
+_SCORING_CHUNK = 4096
+"""Samples per forward pass when scoring without gradients."""
 
 
 class OnlineLearner(ABC):
@@ -45,6 +49,7 @@ class OnlineLearner(ABC):
         self.loss_fn: LossFunction = imitation_losses
         self.device = torch.device("cpu")
         self.rng = np.random.default_rng(0)
+        self._tensors = DatasetTensors()
 
     def setup(
         self,
@@ -86,7 +91,39 @@ class OnlineLearner(ABC):
             Statistics to log (at least ``train_loss``: the mean loss of the last steps).
         """
 
-    # ------------------------------------------------------------------ helpers
+    # ------------------------------------------------------------------ losses
+    def sample_losses(self, dataset: AggregatedDataset, indices: np.ndarray) -> np.ndarray:
+        """Per-sample losses of the current policy on ``indices``, without gradients.
+
+        The losses of one policy on a round's new samples, before and after an update, give
+        the online-stability metric of reference §4.4 (Definition 4.1). Scored in chunks of
+        4096 in eval mode; a loss that normalises by its batch (the cost-sensitive one) is
+        normalised per chunk, as in :meth:`mean_loss`.
+
+        Args:
+            dataset: The dataset.
+            indices: The samples to score (any order; repeats allowed).
+
+        Returns:
+            A float64 array of ``len(indices)`` losses, in the order of ``indices``
+            (unweighted: :meth:`mean_loss` is their mean weighted by ``dataset.weights``).
+        """
+        policy = self._policy()
+        indices = np.asarray(indices, dtype=np.int64).reshape(-1)
+        out = np.empty(len(indices), dtype=np.float64)
+        was_training = policy.training
+        policy.train(False)
+        try:
+            with torch.no_grad():
+                for start in range(0, len(indices), _SCORING_CHUNK):
+                    chunk = indices[start : start + _SCORING_CHUNK]
+                    order = np.argsort(chunk, kind="stable")
+                    losses = self.loss_fn(policy, self._batch(dataset, chunk[order], sort=False))
+                    out[start + order] = losses.detach().cpu().double().numpy()
+        finally:
+            policy.train(was_training)
+        return out
+
     def mean_loss(self, dataset: AggregatedDataset, indices: np.ndarray | None = None) -> float:
         """Weighted mean loss of the current policy on ``indices`` (default: all of D).
 
@@ -95,27 +132,24 @@ class OnlineLearner(ABC):
             indices: The samples to score.
 
         Returns:
-            The weighted mean per-sample loss (``nan`` for no samples).
+            The mean of :meth:`sample_losses` weighted by the samples' weights (``nan`` for no
+            samples).
         """
-        policy = self._policy()
         if indices is None:
             indices = np.arange(len(dataset))
+        indices = np.asarray(indices, dtype=np.int64).reshape(-1)
         if len(indices) == 0:
             return float("nan")
-        total, weight = 0.0, 0.0
-        was_training = policy.training
-        policy.train(False)
-        with torch.no_grad():
-            for start in range(0, len(indices), 4096):
-                batch = self._batch(dataset, indices[start : start + 4096])
-                losses = self.loss_fn(policy, batch)
-                total += float((losses * batch["weights"]).sum())
-                weight += float(batch["weights"].sum())
-        policy.train(was_training)
-        return total / max(weight, 1e-12)
+        losses = self.sample_losses(dataset, indices)
+        weights = np.asarray(dataset.weights[indices], dtype=np.float64)
+        return float(losses @ weights / max(float(weights.sum()), 1e-12))
 
-    def _batch(self, dataset: AggregatedDataset, indices: np.ndarray) -> dict[str, Any]:
-        return batch_to_torch(dataset.get(np.sort(indices)), self.device)
+    # ------------------------------------------------------------------ helpers
+    def _batch(
+        self, dataset: AggregatedDataset, indices: np.ndarray, sort: bool = True
+    ) -> dict[str, Any]:
+        """Tensors of the samples ``indices``, sorted (memory order) unless ``sort=False``."""
+        return self._tensors.batch(dataset, np.sort(indices) if sort else indices, self.device)
 
     def _policy(self) -> nn.Module:
         if self.policy is None:
@@ -145,49 +179,57 @@ class OnlineLearner(ABC):
             The mean loss over the last tenth of the steps (the end-of-round training loss).
         """
         policy = self._policy()
-        optimizer = self._optimizer()
+        step = self._stepper(policy, self._optimizer(), penalty)
         policy.train(True)
         tail = max(1, n_steps // 10)
-        recent: list[float] = []
-        for step in range(n_steps):
-            indices = pool[self.rng.integers(0, len(pool), size=min(self.batch_size, len(pool)))]
-            batch = self._batch(dataset, indices)
-            losses = self.loss_fn(policy, batch)
-            weights = batch["weights"]
-            loss = (losses * weights).sum() / weights.sum().clamp_min(1e-12)
-            objective = loss + penalty() if penalty is not None else loss
-            optimizer.zero_grad(set_to_none=True)
-            objective.backward()
-            if self.max_grad_norm is not None:
-                nn.utils.clip_grad_norm_(policy.parameters(), self.max_grad_norm)
-            optimizer.step()
-            if step >= n_steps - tail:
-                recent.append(float(loss.detach()))
+        recent: list[torch.Tensor] = []
+        size = min(self.batch_size, len(pool))
+        for number in range(n_steps):
+            indices = pool[self.rng.integers(0, len(pool), size=size)]
+            loss = step(self._batch(dataset, indices))
+            if number >= n_steps - tail:
+                recent.append(loss)
         policy.train(False)
-        return float(np.mean(recent)) if recent else float("nan")
+        return float(torch.stack(recent).double().mean()) if recent else float("nan")
 
     def _epochs(self, dataset: AggregatedDataset, pool: np.ndarray, n_epochs: int) -> float:
         """``n_epochs`` shuffled passes over ``pool``; returns the mean loss of the last pass."""
         policy = self._policy()
-        optimizer = self._optimizer()
+        step = self._stepper(policy, self._optimizer(), None)
         policy.train(True)
-        last: list[float] = []
+        last: list[torch.Tensor] = []
         for _ in range(n_epochs):
             order = self.rng.permutation(pool)
-            last = []
-            for start in range(0, len(order), self.batch_size):
-                batch = self._batch(dataset, order[start : start + self.batch_size])
-                losses = self.loss_fn(policy, batch)
-                weights = batch["weights"]
-                loss = (losses * weights).sum() / weights.sum().clamp_min(1e-12)
-                optimizer.zero_grad(set_to_none=True)
-                loss.backward()
-                if self.max_grad_norm is not None:
-                    nn.utils.clip_grad_norm_(policy.parameters(), self.max_grad_norm)
-                optimizer.step()
-                last.append(float(loss.detach()))
+            last = [
+                step(self._batch(dataset, order[start : start + self.batch_size]))
+                for start in range(0, len(order), self.batch_size)
+            ]
         policy.train(False)
-        return float(np.mean(last)) if last else float("nan")
+        return float(torch.stack(last).double().mean()) if last else float("nan")
+
+    def _stepper(
+        self,
+        policy: nn.Module,
+        optimizer: torch.optim.Optimizer,
+        penalty: Callable[[], torch.Tensor] | None,
+    ) -> Callable[[dict[str, Any]], torch.Tensor]:
+        """One gradient step on a batch; returns the batch's weighted mean loss (detached)."""
+        # Listed once: policy.parameters() walks every submodule, a cost paid at each step.
+        parameters = list(policy.parameters())
+        max_grad_norm = self.max_grad_norm
+
+        def step(batch: dict[str, Any]) -> torch.Tensor:
+            weights = batch["weights"]
+            loss = (self.loss_fn(policy, batch) * weights).sum() / weights.sum().clamp_min(1e-12)
+            objective = loss + penalty() if penalty is not None else loss
+            optimizer.zero_grad(set_to_none=True)
+            objective.backward()
+            if max_grad_norm is not None:
+                nn.utils.clip_grad_norm_(parameters, max_grad_norm)
+            optimizer.step()
+            return loss.detach()
+
+        return step
 
     def state_for_saving(self) -> dict[str, Any]:
         """The learner's constructor arguments, recorded with a saved model."""

@@ -17,7 +17,7 @@ import torch
 from torch import nn
 
 from dagger_gym.data import AggregatedDataset
-from dagger_gym.learners.base import LossFunction, OnlineLearner
+from dagger_gym.learners.base import _SCORING_CHUNK, LossFunction, OnlineLearner
 
 __all__ = ["Hedge"]
 
@@ -118,39 +118,54 @@ class Hedge(OnlineLearner):
             raise RuntimeError("Hedge is not attached to a policy: the trainer calls setup().")
         return self.policy
 
-    def candidate_losses(self, dataset: AggregatedDataset, indices: np.ndarray) -> np.ndarray:
-        """Each candidate's weighted mean clipped loss on ``indices``, shape (K,)."""
+    def candidate_sample_losses(
+        self, dataset: AggregatedDataset, indices: np.ndarray
+    ) -> np.ndarray:
+        """Each candidate's clipped per-sample losses on ``indices``, shape (K, len(indices))."""
         self._policy()
         assert self.candidates is not None
-        totals = np.zeros(len(self.candidates))
-        weight = 0.0
+        indices = np.asarray(indices, dtype=np.int64).reshape(-1)
+        out = np.empty((len(self.candidates), len(indices)), dtype=np.float64)
         modes = [c.training for c in self.candidates]
         for candidate in self.candidates:
             candidate.train(False)
-        with torch.no_grad():
-            for start in range(0, len(indices), 4096):
-                batch = self._batch(dataset, indices[start : start + 4096])
-                w = batch["weights"]
-                weight += float(w.sum())
-                for k, candidate in enumerate(self.candidates):
-                    losses = self.loss_fn(candidate, batch).clamp(0.0, self.loss_max)
-                    totals[k] += float((losses * w).sum())
-        for candidate, mode in zip(self.candidates, modes, strict=True):
-            candidate.train(mode)
-        return totals / max(weight, 1e-12)
+        try:
+            with torch.no_grad():
+                for start in range(0, len(indices), _SCORING_CHUNK):
+                    chunk = indices[start : start + _SCORING_CHUNK]
+                    order = np.argsort(chunk, kind="stable")
+                    batch = self._batch(dataset, chunk[order], sort=False)
+                    for k, candidate in enumerate(self.candidates):
+                        losses = self.loss_fn(candidate, batch).clamp(0.0, self.loss_max)
+                        out[k, start + order] = losses.double().cpu().numpy()
+        finally:
+            for candidate, mode in zip(self.candidates, modes, strict=True):
+                candidate.train(mode)
+        return out
 
-    def mean_loss(self, dataset: AggregatedDataset, indices: np.ndarray | None = None) -> float:
-        """The mixture's expected clipped loss ``sum_k w_k l_k`` on ``indices`` (default: D).
+    def candidate_losses(self, dataset: AggregatedDataset, indices: np.ndarray) -> np.ndarray:
+        """Each candidate's weighted mean clipped loss on ``indices``, shape (K,)."""
+        indices = np.asarray(indices, dtype=np.int64).reshape(-1)
+        weights = np.asarray(dataset.weights[indices], dtype=np.float64)
+        losses = self.candidate_sample_losses(dataset, indices)
+        return losses @ weights / max(float(weights.sum()), 1e-12)
+
+    def sample_losses(self, dataset: AggregatedDataset, indices: np.ndarray) -> np.ndarray:
+        """The mixture's expected clipped loss ``sum_k w_k l_k(x)`` on each sample of ``indices``.
 
         A mixture has no loss of its own (``MixturePolicy.imitation_loss`` raises), so the
-        trainer's online loss and regret estimate are computed from the candidates' losses
-        under the current weights: before :meth:`update`, Hedge's online loss of the round.
+        trainer's online loss, regret estimate and stability metric come from the candidates'
+        losses under the current weights; :meth:`mean_loss` (inherited) is their weighted mean.
+        Before :meth:`update` this is Hedge's online loss of the round.
+
+        Args:
+            dataset: The dataset.
+            indices: The samples to score.
+
+        Returns:
+            A float64 array of ``len(indices)`` losses, in the order of ``indices``.
         """
-        if indices is None:
-            indices = np.arange(len(dataset))
-        if len(indices) == 0:
-            return float("nan")
-        return float(self.weights @ self.candidate_losses(dataset, np.asarray(indices)))
+        return self.weights @ self.candidate_sample_losses(dataset, indices)
 
     def update(
         self, dataset: AggregatedDataset, new_indices: np.ndarray, round_number: int

@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 import torch
+from stable_baselines3.common.distributions import CategoricalDistribution
+from stable_baselines3.common.policies import ActorCriticPolicy
 from torch import nn
 
 __all__ = [
@@ -60,6 +62,12 @@ def imitation_losses(policy: nn.Module, batch: dict[str, Any]) -> torch.Tensor:
     own = getattr(policy, "imitation_loss", None)
     if own is not None:
         return own(batch["obs"], batch["actions"])
+    if _plain_categorical(policy):
+        # The same cross-entropy as the Categorical distribution's log-probability (to float32
+        # rounding), without building the distribution and validating its arguments each step.
+        return nn.functional.cross_entropy(
+            action_scores(policy, batch["obs"]), batch["actions"].long(), reduction="none"
+        )
     distribution = policy.get_distribution(batch["obs"])  # type: ignore[operator]
     actions = batch["actions"]
     if not torch.is_floating_point(actions) and _needs_float(distribution):
@@ -68,6 +76,17 @@ def imitation_losses(policy: nn.Module, batch: dict[str, Any]) -> torch.Tensor:
     if log_prob.dim() > 1:
         log_prob = log_prob.sum(dim=tuple(range(1, log_prob.dim())))
     return -log_prob
+
+
+def _plain_categorical(policy: nn.Module) -> bool:
+    """An SB3 actor-critic policy over Discrete actions whose distribution is SB3's own."""
+    return (
+        isinstance(policy, ActorCriticPolicy)
+        and isinstance(policy.action_dist, CategoricalDistribution)
+        and type(policy).get_distribution is ActorCriticPolicy.get_distribution
+        and type(policy)._get_action_dist_from_latent
+        is ActorCriticPolicy._get_action_dist_from_latent
+    )
 
 
 def _needs_float(distribution: Any) -> bool:

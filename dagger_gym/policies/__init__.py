@@ -3,5 +3,15 @@
 from dagger_gym.policies.linear import BOX_LOSSES, DISCRETE_LOSSES, LinearPolicy
 from dagger_gym.policies.mixture import MixturePolicy
 from dagger_gym.policies.nonstationary import NonStationaryPolicy
+from dagger_gym.policies.protocol import TrainablePolicy, WeightedMixture, is_composite
 
-__all__ = ["BOX_LOSSES", "DISCRETE_LOSSES", "LinearPolicy", "MixturePolicy", "NonStationaryPolicy"]
+__all__ = [
+    "BOX_LOSSES",
+    "DISCRETE_LOSSES",
+    "LinearPolicy",
+    "MixturePolicy",
+    "NonStationaryPolicy",
+    "TrainablePolicy",
+    "WeightedMixture",
+    "is_composite",
+]

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
@@ -71,6 +71,9 @@ class MixturePolicy(BasePolicy):
         seed: Seed of the generator of the draws (a rebuilt policy restarts from it).
     """
 
+    composite: ClassVar[bool] = True
+    """Trained one component at a time (:func:`~dagger_gym.policies.is_composite`)."""
+
     def __init__(
         self,
         observation_space: spaces.Space,
@@ -110,6 +113,32 @@ class MixturePolicy(BasePolicy):
         self.last_indices: np.ndarray | None = None
         """Component indices used by the last prediction (one per env)."""
         self.reseed(seed)
+
+    @classmethod
+    def of_policies(
+        cls,
+        policies: Sequence[Any],
+        lr_schedule: Schedule,
+        seed: int | None = None,
+    ) -> MixturePolicy:
+        """A uniform mixture over fixed policies (SB3 policies or models), for Hedge (§3.1).
+
+        Args:
+            policies: The candidates; an SB3 model stands for its ``policy``.
+            lr_schedule: Learning-rate schedule recorded for rebuilding.
+            seed: Seed of the component draws.
+
+        Raises:
+            ValueError: For no candidates, or candidates on different spaces.
+        """
+        modules = [getattr(p, "policy", p) for p in policies]
+        if not modules:
+            raise ValueError("A mixture of fixed policies needs at least one policy.")
+        first = modules[0]
+        mixture = cls(first.observation_space, first.action_space, lr_schedule, seed=seed)
+        for module in modules:
+            mixture.add_component(module, 1.0, copy_policy=False)
+        return mixture
 
     # ------------------------------------------------------------------ components
     def _append(self, policy: BasePolicy, spec: dict[str, Any]) -> None:

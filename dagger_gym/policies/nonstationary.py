@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
@@ -127,6 +127,9 @@ class NonStationaryPolicy(BasePolicy):
             reference's forward training is ``1`` (one policy per step); larger blocks make long
             horizons affordable (forward training over blocks of time).
     """
+
+    composite: ClassVar[bool] = True
+    """Trained one component at a time (:func:`~dagger_gym.policies.is_composite`)."""
 
     def __init__(
         self,

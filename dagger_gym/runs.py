@@ -1,0 +1,252 @@
+"""Run folders: a trainer built from the zoo, and the files that record how it was built.
+
+``dagger-gym train`` and the benchmarks share this module (as rl-baselines3-zoo's
+``ExperimentManager`` serves its ``train.py``). A run folder ``<log_folder>/<algo>/<env>_<n>/``
+holds ``config.yml`` (the resolved hyperparameters, plus ``seed``, ``algo``, ``env`` and
+``variant``), ``command.txt`` and ``versions.yml``, then whatever the trainer writes there
+(``model.zip``, ``dataset.npz``, logs).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import re
+import shlex
+from collections.abc import Sequence
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from dagger_gym.naming import did_you_mean
+
+__all__ = [
+    "RunError",
+    "check_env_id",
+    "make_run",
+    "next_run_dir",
+    "read_run_config",
+    "trainer_class",
+    "versions",
+    "write_run_files",
+]
+
+_VERSIONED_PACKAGES = ("dagger-gym", "gymnasium", "stable-baselines3", "torch", "numpy")
+
+
+class RunError(ValueError):
+    """An algorithm, task or hyperparameter that a run cannot be built from."""
+
+
+def trainer_class(algo: str) -> type:
+    """The trainer class registered as ``algo`` (``dagger``, ``bc``, ...).
+
+    Raises:
+        RunError: For an unknown name, naming the closest one.
+    """
+    from dagger_gym.trainers import ALGOS
+
+    if algo not in ALGOS:
+        hint = did_you_mean(algo, ALGOS)
+        raise RunError(f"unknown algorithm {algo!r}.{hint} Known: {sorted(ALGOS)}.")
+    return ALGOS[algo]
+
+
+def check_env_id(env_id: str) -> None:
+    """Check that ``env_id`` is registered with Gymnasium (dagger-gym's ids included).
+
+    Raises:
+        RunError: For an unknown id, naming the closest ones.
+    """
+    import gymnasium as gym
+
+    import dagger_gym  # noqa: F401  (registers the DaggerGym ids)
+
+    try:
+        gym.spec(env_id)
+    except gym.error.Error as error:
+        hint = did_you_mean(env_id, gym.registry, n=3)
+        raise RunError(f"unknown env id {env_id!r}.{hint} ({error})") from None
+
+
+def next_run_dir(
+    log_folder: str | os.PathLike[str], algo: str, env_id: str, variant: str | None = None
+) -> Path:
+    """The first free ``<log_folder>/<algo>/<env>[@variant]_<n>`` (not created)."""
+    base = Path(log_folder) / algo
+    stem = env_id.replace("/", "-").replace(":", "-") + (f"@{variant}" if variant else "")
+    index = 1
+    while (base / f"{stem}_{index}").exists():
+        index += 1
+    return base / f"{stem}_{index}"
+
+
+def versions() -> dict[str, str]:
+    """The versions of Python and of the packages a run depends on."""
+    found = {"python": platform.python_version()}
+    for package in _VERSIONED_PACKAGES:
+        try:
+            found[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            found[package] = "not installed"
+    return found
+
+
+def write_run_files(
+    run_dir: str | os.PathLike[str], config: dict[str, Any], command: Sequence[str]
+) -> Path:
+    """Create ``run_dir`` and write ``config.yml``, ``command.txt`` and ``versions.yml`` into it.
+
+    Args:
+        run_dir: The folder (must not exist yet: runs are never mixed).
+        config: The resolved hyperparameters and run settings.
+        command: The command line, program name first.
+
+    Returns:
+        The folder.
+    """
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True)
+    (run_dir / "config.yml").write_text(yaml.safe_dump(config, sort_keys=True))
+    (run_dir / "command.txt").write_text(shlex.join(command) + "\n")
+    (run_dir / "versions.yml").write_text(yaml.safe_dump(versions(), sort_keys=True))
+    return run_dir
+
+
+def read_run_config(run_dir: str | os.PathLike[str]) -> dict[str, Any]:
+    """What a run folder records about its run: ``config.yml``, else ``command.txt``'s flags.
+
+    Args:
+        run_dir: A run folder.
+
+    Returns:
+        The configuration (``algo``, ``env`` and the hyperparameters when ``config.yml`` exists;
+        ``algo`` and ``env`` from ``command.txt`` otherwise); empty if neither file exists.
+    """
+    run_dir = Path(run_dir)
+    config = run_dir / "config.yml"
+    if config.is_file():
+        content = yaml.safe_load(config.read_text(encoding="utf-8")) or {}
+        return dict(content) if isinstance(content, dict) else {}
+    command = run_dir / "command.txt"
+    if not command.is_file():
+        return {}
+    words = shlex.split(command.read_text(encoding="utf-8"))
+    found: dict[str, Any] = {}
+    for flag, key in (("--algo", "algo"), ("--env", "env")):
+        for index, word in enumerate(words[:-1]):
+            if word == flag:
+                found[key] = words[index + 1]
+        for word in words:
+            if word.startswith(f"{flag}="):
+                found[key] = word.split("=", 1)[1]
+    return found
+
+
+def make_run(
+    algo: str,
+    env_id: str,
+    variant: str | None = None,
+    overrides: dict[str, Any] | None = None,
+    seed: int = 0,
+    verbose: int = 0,
+    conf_file: str | None = None,
+    **trainer_kwargs: Any,
+) -> tuple[Any, int, dict[str, Any]]:
+    """Build a trainer from the zoo, as ``dagger-gym train`` does.
+
+    Args:
+        algo: Algorithm name.
+        env_id: The task.
+        variant: A zoo variant (``ENV_ID@VARIANT``).
+        overrides: Hyperparameters that win over the zoo's.
+        seed: The seed.
+        verbose: Verbosity of the trainer.
+        conf_file: A YAML file to use instead of the shipped zoo file.
+        **trainer_kwargs: Extra constructor arguments (``checkpoint_dir``, ...).
+
+    Returns:
+        The trainer, the number of timesteps to learn, and the resolved hyperparameters.
+
+    Raises:
+        RunError: For an unknown algorithm or env id (naming the closest), or hyperparameters
+            that the env or the trainer's constructor refuse (naming the keys involved).
+        dagger_gym.zoo.ZooError: For unknown zoo keys, values of the wrong type, or variants.
+    """
+    from dagger_gym.zoo import load_hyperparams
+
+    trainer = trainer_class(algo)
+    check_env_id(env_id)
+    params = load_hyperparams(algo, env_id, trainer, conf_file, overrides, variant)
+    resolved = dict(params)
+    where = f"{algo} on {env_id}" + (f" (variant {variant!r})" if variant else "")
+    n_timesteps = _count(params.pop("n_timesteps", 10_000), "n_timesteps", where)
+    n_envs = _count(params.pop("n_envs", 1), "n_envs", where)
+    policy = params.pop("policy", "MlpPolicy")
+    env_kwargs = params.pop("env_kwargs", None) or {}
+    if not isinstance(env_kwargs, dict):
+        raise RunError(f"env_kwargs of {where} must be a mapping, got {env_kwargs!r}.")
+    try:
+        env, expert = _make_training_env(trainer, env_id, n_envs, env_kwargs)
+    except FileNotFoundError as error:  # the task's data (the OCR words) are not there
+        raise RunError(str(error)) from error
+    except (TypeError, ValueError) as error:
+        message = f"env_kwargs={env_kwargs!r} of {where} do not fit {env_id}: {error}"
+        raise RunError(message) from error
+    try:
+        model = trainer(
+            policy, env, expert=expert, seed=seed, verbose=verbose, **params, **trainer_kwargs
+        )
+    except (TypeError, ValueError) as error:
+        # The constructor's own checks (types, ranges) are the authority; say which keys they hit.
+        env.close()
+        message = _constructor_message(error, {"policy": policy, **params}, trainer, where)
+        raise RunError(message) from error
+    return model, n_timesteps, resolved
+
+
+def _count(value: Any, key: str, where: str) -> int:
+    # YAML gives !!float 1e4 for n_timesteps; a whole float is a count, anything else is not.
+    whole = (isinstance(value, int) and not isinstance(value, bool)) or (
+        isinstance(value, float) and value.is_integer()
+    )
+    if not whole or int(value) < 1:
+        raise RunError(f"{key} of {where} must be a whole number >= 1, got {value!r}.")
+    return int(value)
+
+
+def _constructor_message(
+    error: Exception, params: dict[str, Any], trainer: type, where: str
+) -> str:
+    message = str(error).replace("\n", " ")
+    # Messages name an argument as written (steps_per_round) or in words (beta schedule).
+    named = [
+        key
+        for key in params
+        if re.search(rf"\b({re.escape(key)}|{re.escape(key.replace('_', ' '))})\b", message)
+    ]
+    if not named:
+        return f"the hyperparameters of {where} do not fit {trainer.__name__}: {message}"
+    keys = ", ".join(f"{key}={params[key]!r}" for key in named)
+    verb = "does" if len(named) == 1 else "do"
+    return f"{keys} ({where}) {verb} not fit {trainer.__name__}: {message}"
+
+
+def _make_training_env(
+    trainer: Any, env_id: str, n_envs: int, env_kwargs: dict[str, Any]
+) -> tuple[Any, Any]:
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from dagger_gym.experts import expert_for
+
+    expert = expert_for(env_id, **env_kwargs)
+    env = make_vec_env(
+        env_id,
+        n_envs=n_envs,
+        env_kwargs=env_kwargs,
+        wrapper_class=trainer.wrap_training_env,
+        wrapper_kwargs={"expert": expert},
+    )
+    return env, expert

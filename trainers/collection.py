@@ -1,0 +1,185 @@
+"""The round collector: runs the behaviour policy, labels every observation, tracks episodes.
+
+One round's collection (step 1-2 of Algorithm 4.1; DESIGN §3) is the same for every trainer:
+ask the trainer who acts (``act``), let it record the labelled observations it keeps
+(``record``), step the envs, label the returned observations with the expert (across automatic
+resets: :class:`~dagger_gym.trainers.labels.ExpertLabeller`), and advance the episode ids and
+step counters that the dataset stores with each sample. A trainer that must cut an episode
+(forward training) calls :meth:`RoundCollector.end_episode`; nothing else in the collector is
+a trainer's to change. A collector on other machines (Ray) keeps the same interface.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnv
+
+from dagger_gym.experts import Expert
+from dagger_gym.trainers.labels import ExpertLabeller
+
+__all__ = ["Act", "CollectedStep", "Record", "RoundCollector", "select_rows"]
+
+Act = Callable[[Any, np.ndarray], tuple[np.ndarray, np.ndarray]]
+"""(observations, expert labels) -> (actions to execute, mask of envs where the expert acts)."""
+
+Record = Callable[[Any, np.ndarray, np.ndarray], None]
+"""(observations, expert labels, mask of envs whose rows may be kept) -> None: add to D."""
+
+
+def select_rows(obs: Any, mask: np.ndarray) -> Any:
+    """The rows of a (possibly Dict) observation batch where ``mask`` holds."""
+    if isinstance(obs, dict):
+        return {key: value[mask] for key, value in obs.items()}
+    return obs[mask]
+
+
+@dataclass
+class CollectedStep:
+    """What one vectorised step returned (for the trainer's SB3 bookkeeping and callbacks)."""
+
+    observations: Any
+    rewards: np.ndarray
+    dones: np.ndarray
+    infos: list[dict[str, Any]]
+    counted: int
+    """Env steps this step counts for: ``n_envs``, or fewer on a round's last, partial step."""
+
+
+class RoundCollector:
+    """Collects rounds from a VecEnv, pairing each observation with the expert's label.
+
+    Args:
+        env: The training VecEnv.
+        expert: The expert (checked against the env's action space by the trainer).
+        first_episode: The id of the first episode (a resumed run continues its numbering).
+    """
+
+    def __init__(self, env: VecEnv, expert: Expert, first_episode: int = 0) -> None:
+        self.env = env
+        self.labeller = ExpertLabeller(env, expert)
+        self.n_envs = env.num_envs
+        self.next_episode = int(first_episode)
+        """The id the next episode to start gets."""
+        self.observations: Any = None
+        """The observations the envs are at (the next step's input)."""
+        self.labels: np.ndarray | None = None
+        """The expert's labels of :attr:`observations`."""
+        self.episode_ids = np.zeros(self.n_envs, dtype=np.int64)
+        self.episode_steps = np.zeros(self.n_envs, dtype=np.int64)
+        """Steps taken so far in each env's current episode."""
+        self.episode_starts = np.ones(self.n_envs, dtype=bool)
+        self.steps_collected = 0
+        self.expert_actions_executed = 0
+
+    @property
+    def started(self) -> bool:
+        """Whether :meth:`start` has labelled the envs' current observations."""
+        return self.labels is not None
+
+    def start(self, observations: Any) -> None:
+        """Label the first observations of freshly reset envs and start their episodes."""
+        self.observations = observations
+        self.labels = self.labeller.after_reset(observations)
+        self.episode_ids = self.next_episode + np.arange(self.n_envs, dtype=np.int64)
+        self.next_episode += self.n_envs
+        self.episode_steps = np.zeros(self.n_envs, dtype=np.int64)
+        self.episode_starts = np.ones(self.n_envs, dtype=bool)
+
+    def collect(
+        self,
+        n_steps: int,
+        act: Act,
+        record: Record,
+        on_step: Callable[[CollectedStep], bool],
+        progress: Callable[[int], int] | None = None,
+        budget_left: Callable[[], int] | None = None,
+        after_step: Callable[[], None] | None = None,
+    ) -> bool:
+        """Collect until ``progress`` reaches ``n_steps``; False if ``on_step`` stopped it.
+
+        Every vectorised step labels all envs; on the step that completes the round only the
+        first ``n_steps - taken`` envs' rows are offered to ``record`` (and counted), so that a
+        round of ``n_steps`` env steps yields exactly ``n_steps`` samples with several envs.
+
+        Args:
+            n_steps: The round's size.
+            act: Who acts (the trainer's behaviour policy).
+            record: Adds the kept rows to the dataset.
+            on_step: Called after every vectorised step (SB3 callbacks); False stops.
+            progress: The round's progress given the env steps taken (default: those steps;
+                forward training counts the labels it recorded).
+            budget_left: Env steps left in ``learn``'s budget; collection stops once it is 0
+                (for a ``progress`` that is not env steps).
+            after_step: Called after each step's bookkeeping (forward training cuts episodes).
+
+        Returns:
+            Whether the round completed.
+        """
+        if not self.started:
+            raise RuntimeError("RoundCollector.start(observations) must be called first.")
+        measure = progress or (lambda taken: taken)
+        taken = 0
+        while measure(taken) < n_steps:
+            if taken and budget_left is not None and budget_left() <= 0:
+                break
+            counted = self.n_envs if progress is not None else min(self.n_envs, n_steps - taken)
+            keep = np.arange(self.n_envs) < counted
+            taken += counted
+            if not self._step(act, record, keep, on_step, after_step):
+                return False
+        return True
+
+    def _step(
+        self,
+        act: Act,
+        record: Record,
+        keep: np.ndarray,
+        on_step: Callable[[CollectedStep], bool],
+        after_step: Callable[[], None] | None,
+    ) -> bool:
+        observations, labels = self.observations, self.labels
+        assert labels is not None
+        actions, from_expert = act(observations, labels)
+        record(observations, labels, keep)
+        new_observations, rewards, dones, infos = self.env.step(actions)
+        counted = int(keep.sum())
+        self.steps_collected += counted
+        self.expert_actions_executed += int(np.sum(from_expert[keep]))
+        self.labels = self.labeller.after_step(new_observations, infos, dones)
+        self._advance_episodes(dones)
+        self.observations = new_observations
+        self.episode_starts = dones
+        if after_step is not None:
+            after_step()
+        return on_step(CollectedStep(new_observations, rewards, dones, infos, counted))
+
+    def _advance_episodes(self, dones: np.ndarray) -> None:
+        self.episode_steps += 1
+        for index in np.flatnonzero(dones):
+            self._new_episode(int(index))
+
+    def _new_episode(self, index: int) -> None:
+        self.episode_ids[index] = self.next_episode
+        self.next_episode += 1
+        self.episode_steps[index] = 0
+
+    def end_episode(self, index: int) -> None:
+        """End env ``index``'s episode now: reset it, label its new first observation.
+
+        Forward training uses it to cut an episode once it has left the block being trained.
+        The env must allow early resets (SB3's ``Monitor`` does by default).
+        """
+        observation, info = self.env.env_method("reset", indices=[index])[0]
+        if isinstance(self.observations, dict):
+            for key in self.observations:
+                self.observations[key][index] = observation[key]
+        else:
+            self.observations[index] = observation
+        assert self.labels is not None
+        self.labels[index] = self.labeller.after_env_reset(index, observation, info)
+        self.episode_starts[index] = True
+        self._new_episode(index)

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from dagger_gym.datasets import load_ocr
+from dagger_gym.envs.handwriting.corpus import load_ocr
 from dagger_gym.runs import make_run
 from dagger_gym.zoo import load_hyperparams
 

@@ -59,24 +59,25 @@ class CommandError(Exception):
     """A mistake in the command line, reported on one line with exit code 2."""
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
+def _int_at_least(minimum: int) -> Any:
+    """An argparse type: an integer of at least ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected an integer >= {minimum}, got {text!r}"
+            ) from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+        return value
+
+    return parse
 
 
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
-    return value
+_positive_int = _int_at_least(1)
+_non_negative_int = _int_at_least(0)
 
 
 def _overrides(pairs: list[str]) -> dict[str, Any]:
@@ -238,7 +239,12 @@ def list_tasks(args: argparse.Namespace) -> None:
 
 def convert_ocr(args: argparse.Namespace) -> Path:
     """Convert ``letter.data`` into the ``ocr_letters.npz`` the handwriting env reads."""
-    from dagger_gym.datasets import ENV_VAR, OCR_CONTENT_SHA256, content_digest, convert_letter_data
+    from dagger_gym.envs.handwriting.corpus import (
+        ENV_VAR,
+        OCR_CONTENT_SHA256,
+        content_digest,
+        convert_letter_data,
+    )
 
     try:
         path, data = convert_letter_data(args.source, args.output)
@@ -251,7 +257,7 @@ def convert_ocr(args: argparse.Namespace) -> Path:
     else:
         print(
             "Its arrays differ from the reference data's: read it with "
-            "dagger_gym.datasets.load_ocr(path, verify_checksum=False)."
+            "dagger_gym.envs.handwriting.corpus.load_ocr(path, verify_checksum=False)."
         )
     print(f"Use it with: export {ENV_VAR}={path.resolve()}")
     return path

@@ -94,7 +94,6 @@ def test_list_names_algorithms_and_every_shipped_expert():
 
 
 def test_export_writes_a_minari_dataset(tmp_path, monkeypatch):
-    pytest.importorskip("minari")
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
     from dagger_gym.cli import main
 

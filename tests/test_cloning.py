@@ -129,7 +129,8 @@ def test_restore_into_another_env_built_alike(reset_target: bool) -> None:
 
 
 def test_cloning_works_after_rendering() -> None:
-    pytest.importorskip("pygame")
+    import pygame  # noqa: F401  (the test extra installs it: fail, don't skip, without it)
+
     env = CloneState(gym.make("CartPole-v1", render_mode="rgb_array"))
     env.reset(seed=0)
     env.render()  # creates pygame objects on the unwrapped env, which are not copied

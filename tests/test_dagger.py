@@ -274,13 +274,18 @@ def test_a_callback_returning_false_stops_training(cartpole_expert):
     assert model.num_timesteps == 30 and len(model.dataset) == 30
 
 
-def test_progress_bar_and_evaluate_policy(cartpole_expert):
+def test_progress_bar_and_evaluate_policy(cartpole_expert, capsys):
     model = DAgger(
         "MlpPolicy", "CartPole-v1", expert=cartpole_expert, steps_per_round=100, seed=0, **FAST
     )
     model.learn(200, progress_bar=True)
-    mean, _ = evaluate_policy(model, gym.make("CartPole-v1"), n_eval_episodes=2)
-    assert mean > 0
+    assert "200/200" in capsys.readouterr().out
+    env = gym.make("CartPole-v1")
+    env.reset(seed=7)
+    mean, _ = evaluate_policy(model, env, n_eval_episodes=5, warn=False)
+    # Every CartPole episode scores at least 1; a random policy averages about 20, a constant
+    # action about 9, and 200 labels already take this model near 100.
+    assert mean > 50, mean
 
 
 def test_main_process_labelling_for_unwrapped_vec_envs(cartpole_expert):

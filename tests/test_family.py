@@ -34,6 +34,7 @@ def _counting_cartpole_expert() -> tuple[CallableExpert, dict[str, int]]:
 
 
 # ---------------------------------------------------------------------- learning on CartPole
+@pytest.mark.slow
 def test_smile_reaches_the_expert_within_3000_labels():
     model = SMILe(
         "MlpPolicy",
@@ -49,6 +50,7 @@ def test_smile_reaches_the_expert_within_3000_labels():
     assert _score(model) >= 475
 
 
+@pytest.mark.slow
 def test_searn_reaches_the_expert_within_1500_labels():
     # The cheap cost (0 for the expert's action, 1 for the others); rollouts are tested below.
     model = SEARN(
@@ -66,6 +68,7 @@ def test_searn_reaches_the_expert_within_1500_labels():
     assert _score(model) >= 475
 
 
+@pytest.mark.slow
 def test_forward_training_reaches_the_expert_within_2500_labels():
     model = ForwardTraining(
         "MlpPolicy",
@@ -86,6 +89,7 @@ def test_forward_training_reaches_the_expert_within_2500_labels():
     assert _score(model) >= 475
 
 
+@pytest.mark.slow
 def test_aggrevate_reaches_the_expert_within_600_cost_vectors():
     model = AggreVaTe(
         "MlpPolicy",
@@ -341,11 +345,19 @@ def test_smile_trains_on_continuous_actions():
         steps_per_round=200,
         seed=0,
         n_eval_episodes=0,
-        learner_kwargs={"gradient_steps": 20},
+        learner_kwargs={"gradient_steps": 100},
     )
     model.learn(400)
     actions, _ = model.predict(np.zeros((3, 3), dtype=np.float32))
-    assert actions.shape == (3, 1) and np.all(np.abs(actions) <= 2.0)
+    assert actions.shape == (3, 1) and actions.dtype == np.float32
+    # Each learned component regresses the expert's torques: it must beat the best constant.
+    data = model.dataset
+    constant_error = np.abs(data.actions - np.median(data.actions)).mean()
+    for component in range(model.policy.n_components):
+        indices = np.full(len(data), component)
+        predicted = model.policy.predict_components(data.observations, indices, deterministic=True)
+        error = np.abs(predicted - data.actions).mean()
+        assert error < 0.85 * constant_error, (component, error, constant_error)
 
 
 def test_aggrevate_uniform_exploration_observes_one_cost_per_state():

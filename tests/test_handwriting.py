@@ -12,7 +12,8 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import dagger_gym.envs  # noqa: F401  (registers DaggerGym/Handwriting-v0)
-from dagger_gym.datasets import (
+from dagger_gym.envs.handwriting import START, HandwritingEnv
+from dagger_gym.envs.handwriting.corpus import (
     ENV_VAR,
     OCRData,
     default_ocr_path,
@@ -20,7 +21,6 @@ from dagger_gym.datasets import (
     save_ocr,
     synthetic_ocr,
 )
-from dagger_gym.envs.handwriting import START, HandwritingEnv
 
 REAL_DATA = Path(__file__).resolve().parents[1].parent / "shared/data/ocr_letters.npz"
 ENV_ID = "DaggerGym/Handwriting-v0"

@@ -108,7 +108,8 @@ def test_cli_trains_handwriting_and_logs_character_accuracy(tmp_path):
     run = tmp_path / "dagger" / "DaggerGym-Handwriting-v0_1"
     with open(run / "progress.csv", newline="") as handle:
         rows = list(csv.DictReader(handle))
-    assert len(rows) == 2 and all(0 < float(r["eval/char_accuracy"]) <= 1 for r in rows)
+    # chance is 1/26; two rounds of the linear learner reach 0.74 and 0.86 on the synthetic words
+    assert len(rows) == 2 and all(0.5 < float(r["eval/char_accuracy"]) <= 1 for r in rows)
     assert (run / "learning_curve.png").exists()
 
 

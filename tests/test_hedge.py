@@ -10,6 +10,8 @@ from torch import nn
 
 from dagger_gym.data import AggregatedDataset
 from dagger_gym.learners.hedge import Hedge
+from dagger_gym.policies.linear import LinearPolicy
+from dagger_gym.policies.mixture import MixturePolicy
 
 D, K = 3, 3
 
@@ -149,12 +151,10 @@ def test_sample_losses_are_the_mixtures_expected_loss_on_each_sample():
 
 
 def test_hedge_drives_the_real_mixture_policy():
-    mixture_module = pytest.importorskip("dagger_gym.policies.mixture")
-    from dagger_gym.policies.linear import LinearPolicy
 
     obs_space = gym.spaces.Box(-np.inf, np.inf, (D,), np.float32)
     spec = {"policy_class": LinearPolicy, "kwargs": {"loss": "logistic"}}
-    mixture = mixture_module.MixturePolicy(
+    mixture = MixturePolicy(
         obs_space, gym.spaces.Discrete(K), lambda _: 0.0, component_specs=[spec] * 3
     )
     teacher = mixture.components[2]

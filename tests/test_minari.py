@@ -24,7 +24,8 @@ IMAGE_SPACE = gym.spaces.Dict(
 
 @pytest.fixture
 def minari(tmp_path, monkeypatch):
-    module = pytest.importorskip("minari")
+    import minari as module  # the test extra installs it: fail, don't skip, without it
+
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
     return module
 

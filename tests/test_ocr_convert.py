@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from support import run_cli
 
-from dagger_gym.datasets import (
+from dagger_gym.envs.handwriting import HandwritingEnv
+from dagger_gym.envs.handwriting.corpus import (
     ENV_VAR,
     LETTER_DATA_FIELDS,
     OCR_CONTENT_SHA256,
@@ -20,7 +21,6 @@ from dagger_gym.datasets import (
     save_ocr,
     synthetic_ocr,
 )
-from dagger_gym.envs.handwriting import HandwritingEnv
 
 REAL_DATA = Path(__file__).resolve().parents[1].parent / "shared/data/ocr_letters.npz"
 

@@ -25,7 +25,8 @@ def build_wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
     Shared with tests/test_import_paths.py; the session's base temp folder, rather than a
     fixture's cache, is what both modules see, however pytest names this module.
     """
-    pytest.importorskip("build")
+    import build  # noqa: F401  (the test extra installs it: fail, don't skip, without it)
+
     outdir = tmp_path_factory.getbasetemp() / "dagger-gym-wheel"
     built = sorted(outdir.glob("dagger_gym-*.whl"))
     if built:

@@ -47,7 +47,7 @@ from dagger_gym.data import AggregatedDataset
 from dagger_gym.experts import Expert
 from dagger_gym.learners import OnlineLearner, make_learner
 from dagger_gym.learners.hedge import Hedge
-from dagger_gym.policies import LinearPolicy, MixturePolicy, is_composite
+from dagger_gym.policies import LinearPolicy, is_composite
 from dagger_gym.trainers.arguments import (
     check_eval_episodes,
     check_n_envs,
@@ -58,11 +58,12 @@ from dagger_gym.trainers.arguments import (
 from dagger_gym.trainers.checkpoint import Checkpoints, check_checkpoint_dir, write_checkpoint
 from dagger_gym.trainers.collection import CollectedStep, RoundCollector, select_rows
 from dagger_gym.trainers.evaluation import RoundEvaluator
+from dagger_gym.trainers.hedge_mixture import use_fixed_mixture
+from dagger_gym.trainers.hooks import RoundHooks
 from dagger_gym.trainers.regret import online_update
 from dagger_gym.trainers.round_log import log_round
 from dagger_gym.trainers.serialization import SafeSerialization
 from dagger_gym.trainers.training_env import prepare_training_env, resolve_expert
-from dagger_gym.wrappers import QueryExpert
 
 __all__ = ["ImitationAlgorithm", "round_only_defaults", "select_rows"]
 
@@ -78,7 +79,7 @@ _SUPPORTED_ACTION_SPACES = (
 )
 
 
-class ImitationAlgorithm(Checkpoints, SafeSerialization, BaseAlgorithm):
+class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorithm):
     """Interactive imitation learning as rounds of no-regret online learning.
 
     Args:
@@ -202,23 +203,6 @@ class ImitationAlgorithm(Checkpoints, SafeSerialization, BaseAlgorithm):
         if _init_setup_model:
             self._setup_model()
 
-    @classmethod
-    def wrap_training_env(cls, env: gym.Env[Any, Any], expert: Expert) -> gym.Env[Any, Any]:
-        """Wrap one env of a training VecEnv as this trainer needs it.
-
-        Usable as ``make_vec_env(..., wrapper_class=Trainer.wrap_training_env)``: DAgger and
-        BC add :class:`QueryExpert` (errors of the expert reach the trainer's process with
-        their traceback); rollout-based trainers add state cloning too.
-
-        Args:
-            env: One env.
-            expert: The expert that labels it.
-
-        Returns:
-            The wrapped env.
-        """
-        return QueryExpert(env, expert, defer_errors=True)
-
     def _resolve_expert(self) -> Expert:
         """The expert as an :class:`Expert`, checked against the training env."""
         if self.env is None:
@@ -240,50 +224,13 @@ class ImitationAlgorithm(Checkpoints, SafeSerialization, BaseAlgorithm):
         ).to(self.device)
         self.learner = make_learner(copy.deepcopy(self._learner_arg), **self.learner_kwargs)
         if isinstance(self.learner, Hedge):
-            self._setup_fixed_mixture(self.learner)
+            use_fixed_mixture(self, self.learner)
         self._attached: torch.nn.Module | None = None
         if self.dataset is None:
             self.dataset = self._make_dataset()
-        self._rng = np.random.default_rng(self.seed)
+        if getattr(self, "_rng", None) is None:  # a loaded model keeps its saved generator
+            self._rng = np.random.default_rng(self.seed)
         self._evaluator: RoundEvaluator | None = None
-
-    def _setup_fixed_mixture(self, hedge: Hedge) -> None:
-        """``learner="hedge"``: the policy is a mixture of the fixed candidates Hedge reweighs.
-
-        The candidates (``learner_kwargs={"candidates": [...]}``, SB3 policies or models) become
-        the mixture's components, recorded in ``policy_kwargs`` so that a saved model rebuilds
-        it; a loaded model's Hedge reweighs the rebuilt components.
-        """
-        if isinstance(self.policy, MixturePolicy):
-            return  # rebuilt from policy_kwargs by load
-        if hedge.candidates is None:
-            raise ValueError(
-                f"learner='hedge' reweighs a fixed set of policies: pass them with "
-                f"learner_kwargs={{'candidates': [policy_or_model, ...]}} to {type(self).__name__}."
-            )
-        mixture = MixturePolicy.of_policies(hedge.candidates, self.lr_schedule, seed=self.seed)
-        self.policy = mixture.to(self.device)  # type: ignore[assignment]
-        self.policy_class = MixturePolicy  # type: ignore[assignment]
-        parameters = mixture._get_constructor_parameters()
-        self.policy_kwargs = {
-            k: v
-            for k, v in parameters.items()
-            if k not in ("observation_space", "action_space", "lr_schedule")
-        }
-        hedge.candidates = None  # the mixture's components, from now on
-        self.learner_kwargs = {k: v for k, v in self.learner_kwargs.items() if k != "candidates"}
-        if isinstance(self._learner_arg, Hedge):
-            self._learner_arg = "hedge"
-            self.learner_kwargs = {"eta": hedge.eta, "loss_max": hedge.loss_max}
-
-    def _trained_module(self) -> tuple[torch.nn.Module, torch.optim.Optimizer | None]:
-        """The module (and its optimizer) the learner trains this round.
-
-        The base trains the policy itself. Composite policies (a mixture, one policy per time
-        step: :func:`~dagger_gym.policies.is_composite`) have no joint optimizer: their trainers
-        return the component the round trains.
-        """
-        return self.policy, getattr(self.policy, "optimizer", None)
 
     def _attach_learner(self) -> torch.nn.Module:
         """Point the learner at :meth:`_trained_module`'s module.
@@ -300,32 +247,9 @@ class ImitationAlgorithm(Checkpoints, SafeSerialization, BaseAlgorithm):
             self._attached = module
         return module
 
-    def _loss_fn(self) -> Any:
-        """The per-sample loss the learner minimises (None: the learner's default, NLL)."""
-        return None
-
     def _optimizers(self) -> list[torch.optim.Optimizer]:
         """Optimizers whose learning rate follows ``learning_rate`` (SB3's schedule)."""
         return [] if is_composite(self.policy) else [self.policy.optimizer]
-
-    def _make_dataset(self) -> AggregatedDataset:
-        return AggregatedDataset(self.observation_space, self.action_space)
-
-    def _excluded_save_params(self) -> list[str]:
-        return [
-            *super()._excluded_save_params(),
-            "expert",
-            "dataset",
-            "learner",
-            "collector",
-            "_attached",
-            "_evaluator",
-            "_best_state",
-            "eval_env_arg",
-        ]
-
-    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        return (["policy"] if is_composite(self.policy) else ["policy", "policy.optimizer"]), []
 
     # ------------------------------------------------------------------ the round loop
     def learn(
@@ -381,20 +305,6 @@ class ImitationAlgorithm(Checkpoints, SafeSerialization, BaseAlgorithm):
         if self.return_best and self._best_state is not None:
             self._restore_policy(self._best_state)
         return self
-
-    def _before_learn(self, total_timesteps: int) -> None:
-        """Called once ``learn`` knows its budget (trainers check or adapt their plans)."""
-
-    def _finished(self) -> bool:
-        """Whether the algorithm has no round left to run (forward training's last step)."""
-        return False
-
-    def _snapshot_policy(self) -> Any:
-        """A copy of the current policy, to restore if it turns out the best round's."""
-        return copy.deepcopy(self.policy.state_dict())
-
-    def _restore_policy(self, snapshot: Any) -> None:
-        self.policy.load_state_dict(snapshot)
 
     def _run_round(self, callback: BaseCallback, total_timesteps: int, log_interval: int) -> bool:
         assert self.dataset is not None and self.collector is not None
@@ -467,59 +377,6 @@ class ImitationAlgorithm(Checkpoints, SafeSerialization, BaseAlgorithm):
         )
         callback.on_rollout_end()
         return completed
-
-    def _round_progress(self, start: int, steps_taken: int) -> int:
-        """How much of the round is collected: env steps (forward training counts labels)."""
-        return steps_taken
-
-    def _after_step(self) -> None:
-        """Called after every vectorised step (forward training cuts episodes here)."""
-
-    def _record(self, obs: Any, labels: np.ndarray, keep: np.ndarray) -> None:
-        """Add this step's (observation, label) pairs to D (trainers may keep some, add costs).
-
-        Args:
-            obs: The observations the envs acted on.
-            labels: The expert's labels of ``obs``.
-            keep: The envs whose rows may be kept (all but on a round's last, partial step).
-        """
-        self._record_rows(obs, labels, keep)
-
-    def _record_rows(
-        self, obs: Any, labels: np.ndarray, mask: np.ndarray, costs: np.ndarray | None = None
-    ) -> None:
-        """Add the envs ``mask`` selects (with their cost vectors, one per kept row) to D."""
-        assert self.dataset is not None and self.collector is not None
-        if not mask.any():
-            return
-        rows = obs if mask.all() else select_rows(obs, mask)
-        self.dataset.extend(
-            rows,
-            labels[mask],
-            round_number=self._round,
-            episodes=self.collector.episode_ids[mask],
-            steps=self.collector.episode_steps[mask],
-            costs=costs,
-        )
-
-    def _behaviour_actions(self, obs: Any, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Who acts during collection: returns the actions and a mask of expert actions.
-
-        The base runs the learner alone; :class:`~dagger_gym.trainers.DAgger` mixes in the
-        expert with probability beta_i, :class:`~dagger_gym.trainers.BC` runs the expert.
-        """
-        actions = self._learner_actions(obs)
-        return actions, np.zeros(len(labels), dtype=bool)
-
-    def _learner_actions(self, obs: Any) -> np.ndarray:
-        actions, _ = self.policy.predict(obs, deterministic=self.deterministic_collection)
-        return np.asarray(actions)
-
-    def _mix(
-        self, labels: np.ndarray, learner_actions: np.ndarray, use_expert: np.ndarray
-    ) -> np.ndarray:
-        mask = use_expert.reshape((-1,) + (1,) * (labels.ndim - 1))
-        return np.where(mask, labels, learner_actions.astype(labels.dtype, copy=False))
 
     def _update_policy(self, new_indices: np.ndarray) -> dict[str, float]:
         """Score pi_hat_i on D_i (online loss), let the learner choose pi_hat_(i+1).

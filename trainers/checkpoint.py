@@ -21,7 +21,9 @@ from stable_baselines3.common.type_aliases import GymEnv
 
 from dagger_gym.data import AggregatedDataset
 from dagger_gym.data import check_compatible as check_dataset_fits
+from dagger_gym.data.io import fsync_folder, new_file_mode
 from dagger_gym.experts import Expert
+from dagger_gym.policies import is_composite
 from dagger_gym.trainers.training_env import prepare_training_env
 
 __all__ = [
@@ -76,7 +78,9 @@ def write_checkpoint(model: Any, folder: str | os.PathLike[str]) -> None:
         model.save(temporary)
         with open(temporary, "rb") as written:
             os.fsync(written.fileno())
+        os.chmod(temporary, new_file_mode())  # mkstemp makes 0600; model.zip is like any file
         os.replace(temporary, folder / MODEL_FILE)
+        fsync_folder(folder)
     finally:
         if os.path.exists(temporary):
             os.unlink(temporary)
@@ -142,6 +146,7 @@ class Checkpoints:
     """
 
     dataset: AggregatedDataset | None
+    policy: Any
     _round: int
     _next_episode: int
     checkpoint_dir: str | None
@@ -239,3 +244,19 @@ class Checkpoints:
         if dataset_path is not None:
             model.load_dataset(dataset_path)
         return model
+
+    def _excluded_save_params(self) -> list[str]:
+        return [
+            *super()._excluded_save_params(),  # type: ignore[misc]
+            "expert",
+            "dataset",
+            "learner",
+            "collector",
+            "_attached",
+            "_evaluator",
+            "_best_state",
+            "eval_env_arg",
+        ]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        return (["policy"] if is_composite(self.policy) else ["policy", "policy.optimizer"]), []

@@ -25,7 +25,13 @@ from dagger_gym.data.errors import DatasetError
 from dagger_gym.data.spaces import observation_layout, space_from_json, space_to_json
 from dagger_gym.data.validation import META_FIELDS, DatasetArrays, check_spaces, validate_arrays
 
-__all__ = ["FORMAT_VERSION", "read_dataset_file", "write_dataset_file"]
+__all__ = [
+    "FORMAT_VERSION",
+    "fsync_folder",
+    "new_file_mode",
+    "read_dataset_file",
+    "write_dataset_file",
+]
 
 FORMAT_VERSION = 1
 _NPZ_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")  # a zip's first entry, or an empty zip
@@ -69,13 +75,13 @@ def write_dataset_file(arrays: DatasetArrays, path: str | os.PathLike[str]) -> P
             np.savez(handle, **entries)  # type: ignore[arg-type]
             handle.flush()
             os.fsync(handle.fileno())
-        os.chmod(temporary, _new_file_mode())  # mkstemp makes 0600; a saved file is 0666 & ~umask
+        os.chmod(temporary, new_file_mode())  # mkstemp makes 0600; a saved file is 0666 & ~umask
         os.replace(temporary, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(temporary)
         raise
-    _fsync_folder(path.parent)
+    fsync_folder(path.parent)
     return path
 
 
@@ -244,7 +250,8 @@ def _header_space(path: Path, header: dict[str, Any], name: str) -> gym.Space[An
         raise DatasetError(f"{path}: the header's {name} {exc}. {_REWRITE}") from exc
 
 
-def _new_file_mode() -> int:
+def new_file_mode() -> int:
+    """The mode ``open`` gives a new file (0666 less the umask)."""
     # os.umask can only be read by setting it, which races with other threads; Linux shows it.
     try:
         with open("/proc/self/status") as status:
@@ -256,7 +263,8 @@ def _new_file_mode() -> int:
     return 0o644
 
 
-def _fsync_folder(folder: Path) -> None:
+def fsync_folder(folder: Path) -> None:
+    """Flush a folder's entries, so that a rename into it survives a power loss (POSIX)."""
     # The rename is durable only once the folder's entry is on disk (POSIX; not on Windows).
     if os.name != "posix":
         return

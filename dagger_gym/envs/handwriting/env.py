@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from dagger_gym.datasets.ocr import (
+from dagger_gym.envs.handwriting.corpus.ocr import (
     N_FOLDS,
     N_LETTERS,
     OCRData,
@@ -59,7 +59,7 @@ def _resolve_data(
     if data is not None:
         if not isinstance(data, OCRData):
             raise TypeError(
-                f"data must be a dagger_gym.datasets.OCRData (from load_ocr() or "
+                f"data must be a dagger_gym.envs.handwriting.corpus.OCRData (from load_ocr() or "
                 f"synthetic_ocr()), got {type(data).__name__}."
             )
         return data
@@ -135,9 +135,10 @@ class HandwritingEnv(gym.Env[np.ndarray, np.int64]):
 
     ## Arguments
 
-    - ``data``: an :class:`~dagger_gym.datasets.OCRData`; or ``data_path``: the path of
-      ``ocr_letters.npz``; or ``synthetic=True``: :func:`~dagger_gym.datasets.synthetic_ocr`'s
-      default data. With none of them, the file named by ``DAGGER_GYM_OCR_DATA`` is loaded.
+    - ``data``: an :class:`~dagger_gym.envs.handwriting.corpus.OCRData`; or ``data_path``: the
+      path of ``ocr_letters.npz``; or ``synthetic=True``:
+      :func:`~dagger_gym.envs.handwriting.corpus.synthetic_ocr`'s default data. With none of
+      them, the file named by ``DAGGER_GYM_OCR_DATA`` is loaded.
     - ``folds``: the folds whose words the env uses; default 0-8 (:data:`TRAIN_FOLDS`), and an
       evaluation env uses ``folds=[9]`` (:data:`TEST_FOLDS`), as in the paper's protocol.
     - ``word_order``: ``"shuffle"`` or ``"sequential"``; the latter cycles through the selected

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from dagger_gym.datasets.glyphs import letter_bitmap
+from dagger_gym.envs.handwriting.corpus.glyphs import letter_bitmap
 
 __all__ = ["draw_word"]
 

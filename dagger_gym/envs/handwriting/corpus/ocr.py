@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dagger_gym.datasets.glyphs import FONT_3X5
+from dagger_gym.envs.handwriting.corpus.glyphs import FONT_3X5
 
 __all__ = [
     "ENV_VAR",
@@ -56,10 +56,11 @@ _HELP = (
     "as 'letter.data' (a tab-separated text file, one character a line: id, letter, next_id, "
     "word_id, position, fold, then the 128 pixels p_0_0 .. p_15_7). Convert it once with "
     "'dagger-gym data ocr letter.data -o ocr_letters.npz' (or "
-    "dagger_gym.datasets.convert_letter_data), giving the keys pixels (n_chars, 16) uint8 "
+    "dagger_gym.envs.handwriting.corpus.convert_letter_data), giving the keys pixels "
+    "(n_chars, 16) uint8 "
     "(numpy.packbits of the 16x8 images), labels (n_chars,), word_lengths (n_words,) and folds "
     f"(n_words,). Point the library at that file with the path argument or the environment "
-    f"variable {ENV_VAR}; without it, dagger_gym.datasets.synthetic_ocr() (or "
+    f"variable {ENV_VAR}; without it, dagger_gym.envs.handwriting.corpus.synthetic_ocr() (or "
     "HandwritingEnv(synthetic=True)) gives small generated data in the same format."
 )
 

@@ -8,7 +8,8 @@ collection) is a tab-separated text file, one character a line, with the fields
 ``next_id`` is the id of the word's next character, -1 at its last one; the 128 pixels are the
 16x8 image, row-major, each 0 or 1. The capitalised first letter of every word is already absent
 from the file. :func:`convert_letter_data` keeps the words in file order (by their first
-character) and writes the arrays of :func:`dagger_gym.datasets.save_ocr`; nothing is pickled.
+character) and writes the arrays of :func:`~dagger_gym.envs.handwriting.corpus.save_ocr`;
+nothing is pickled.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dagger_gym.datasets.ocr import HEIGHT, N_FOLDS, WIDTH, OCRData, save_ocr
+from dagger_gym.envs.handwriting.corpus.ocr import HEIGHT, N_FOLDS, WIDTH, OCRData, save_ocr
 
 __all__ = ["LETTER_DATA_FIELDS", "convert_letter_data", "read_letter_data"]
 
@@ -148,7 +149,7 @@ def _chain_words(characters: dict[int, _Character], path: Path) -> list[list[_Ch
 
 
 def read_letter_data(path: str | os.PathLike[str]) -> OCRData:
-    """Read ``letter.data`` into :class:`~dagger_gym.datasets.OCRData`.
+    """Read ``letter.data`` into :class:`~dagger_gym.envs.handwriting.corpus.OCRData`.
 
     Words are the chains of characters linked by ``next_id`` (-1 ends one), kept in the order of
     their first characters in the file; every character of a word must share its ``word_id`` and

@@ -1,17 +1,17 @@
-"""Data sets of dagger-gym's tasks: the OCR handwriting words (:mod:`dagger_gym.datasets.ocr`).
+"""The handwriting task's corpus: the OCR words (:mod:`dagger_gym.envs.handwriting.corpus.ocr`).
 
-:mod:`dagger_gym.datasets.letter_data` converts the words' original distribution,
+:mod:`dagger_gym.envs.handwriting.corpus.letter_data` converts the words' original distribution,
 ``letter.data``, into the ``ocr_letters.npz`` the handwriting env reads.
 """
 
 from __future__ import annotations
 
-from dagger_gym.datasets.letter_data import (
+from dagger_gym.envs.handwriting.corpus.letter_data import (
     LETTER_DATA_FIELDS,
     convert_letter_data,
     read_letter_data,
 )
-from dagger_gym.datasets.ocr import (
+from dagger_gym.envs.handwriting.corpus.ocr import (
     ENV_VAR,
     N_FOLDS,
     N_LETTERS,

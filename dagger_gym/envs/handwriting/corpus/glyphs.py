@@ -1,7 +1,8 @@
 """A tiny 3x5 bitmap font of the 26 lowercase letters.
 
 It draws predicted letters in :meth:`dagger_gym.envs.handwriting.HandwritingEnv.render` (no font
-files needed) and gives :func:`dagger_gym.datasets.synthetic_ocr` its prototype glyphs.
+files needed) and gives :func:`~dagger_gym.envs.handwriting.corpus.synthetic_ocr` its
+prototype glyphs.
 """
 
 from __future__ import annotations

@@ -1,0 +1,142 @@
+"""The hooks a trainer may override, with their defaults (docs/architecture.md).
+
+:class:`~dagger_gym.trainers.base.ImitationAlgorithm` runs the round of Algorithm 4.1 and calls
+these; an algorithm file (``dagger.py``, ``searn.py``, ...) overrides the few where its
+algorithm differs and nothing else. Collection calls :meth:`RoundHooks._behaviour_actions` and
+:meth:`RoundHooks._record` at every vectorised step (through the
+:class:`~dagger_gym.trainers.collection.RoundCollector`), the update calls
+:meth:`RoundHooks._trained_module` and :meth:`RoundHooks._loss_fn`, and the loop asks
+:meth:`RoundHooks._finished`. A hook reads the collector (``self.collector.labels``,
+``episode_steps``, ``episode_ids``) and asks it to ``end_episode``; it never edits its fields.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from dagger_gym.data import AggregatedDataset
+from dagger_gym.experts import Expert
+from dagger_gym.trainers.collection import RoundCollector, select_rows
+from dagger_gym.wrappers import QueryExpert
+
+__all__ = ["RoundHooks"]
+
+
+class RoundHooks:
+    """The overridable parts of a round; a mixin of ``ImitationAlgorithm``.
+
+    The attributes below are the trainer's (set by ``ImitationAlgorithm`` and SB3).
+    """
+
+    policy: Any
+    dataset: AggregatedDataset | None
+    collector: RoundCollector | None
+    observation_space: gym.Space[Any]
+    action_space: gym.Space[Any]
+    deterministic_collection: bool
+    _round: int
+
+    @classmethod
+    def wrap_training_env(cls, env: gym.Env[Any, Any], expert: Expert) -> gym.Env[Any, Any]:
+        """Wrap one env of a training VecEnv as this trainer needs it.
+
+        Usable as ``make_vec_env(..., wrapper_class=Trainer.wrap_training_env)``: DAgger and
+        BC add :class:`QueryExpert` (errors of the expert reach the trainer's process with
+        their traceback); rollout-based trainers add state cloning too.
+
+        Args:
+            env: One env.
+            expert: The expert that labels it.
+
+        Returns:
+            The wrapped env.
+        """
+        return QueryExpert(env, expert, defer_errors=True)
+
+    def _trained_module(self) -> tuple[torch.nn.Module, torch.optim.Optimizer | None]:
+        """The module (and its optimizer) the learner trains this round.
+
+        The base trains the policy itself. Composite policies (a mixture, one policy per time
+        step: :func:`~dagger_gym.policies.is_composite`) have no joint optimizer: their trainers
+        return the component the round trains.
+        """
+        return self.policy, getattr(self.policy, "optimizer", None)
+
+    def _loss_fn(self) -> Any:
+        """The per-sample loss the learner minimises (None: the learner's default, NLL)."""
+        return None
+
+    def _make_dataset(self) -> AggregatedDataset:
+        return AggregatedDataset(self.observation_space, self.action_space)
+
+    def _before_learn(self, total_timesteps: int) -> None:
+        """Called once ``learn`` knows its budget (trainers check or adapt their plans)."""
+
+    def _finished(self) -> bool:
+        """Whether the algorithm has no round left to run (forward training's last step)."""
+        return False
+
+    def _snapshot_policy(self) -> Any:
+        """A copy of the current policy, to restore if it turns out the best round's."""
+        return copy.deepcopy(self.policy.state_dict())
+
+    def _restore_policy(self, snapshot: Any) -> None:
+        self.policy.load_state_dict(snapshot)
+
+    def _round_progress(self, start: int, steps_taken: int) -> int:
+        """How much of the round is collected: env steps (forward training counts labels)."""
+        return steps_taken
+
+    def _after_step(self) -> None:
+        """Called after every vectorised step (forward training cuts episodes here)."""
+
+    def _record(self, obs: Any, labels: np.ndarray, keep: np.ndarray) -> None:
+        """Add this step's (observation, label) pairs to D (trainers may keep some, add costs).
+
+        Args:
+            obs: The observations the envs acted on.
+            labels: The expert's labels of ``obs``.
+            keep: The envs whose rows may be kept (all but on a round's last, partial step).
+        """
+        self._record_rows(obs, labels, keep)
+
+    def _record_rows(
+        self, obs: Any, labels: np.ndarray, mask: np.ndarray, costs: np.ndarray | None = None
+    ) -> None:
+        """Add the envs ``mask`` selects (with their cost vectors, one per kept row) to D."""
+        assert self.dataset is not None and self.collector is not None
+        if not mask.any():
+            return
+        rows = obs if mask.all() else select_rows(obs, mask)
+        self.dataset.extend(
+            rows,
+            labels[mask],
+            round_number=self._round,
+            episodes=self.collector.episode_ids[mask],
+            steps=self.collector.episode_steps[mask],
+            costs=costs,
+        )
+
+    def _behaviour_actions(self, obs: Any, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Who acts during collection: returns the actions and a mask of expert actions.
+
+        The base runs the learner alone; :class:`~dagger_gym.trainers.DAgger` mixes in the
+        expert with probability beta_i, :class:`~dagger_gym.trainers.BC` runs the expert.
+        """
+        actions = self._learner_actions(obs)
+        return actions, np.zeros(len(labels), dtype=bool)
+
+    def _learner_actions(self, obs: Any) -> np.ndarray:
+        actions, _ = self.policy.predict(obs, deterministic=self.deterministic_collection)
+        return np.asarray(actions)
+
+    def _mix(
+        self, labels: np.ndarray, learner_actions: np.ndarray, use_expert: np.ndarray
+    ) -> np.ndarray:
+        mask = use_expert.reshape((-1,) + (1,) * (labels.ndim - 1))
+        return np.where(mask, labels, learner_actions.astype(labels.dtype, copy=False))

@@ -237,16 +237,6 @@ def _constructor_message(
 def _make_training_env(
     trainer: Any, env_id: str, n_envs: int, env_kwargs: dict[str, Any]
 ) -> tuple[Any, Any]:
-    from stable_baselines3.common.env_util import make_vec_env
+    from dagger_gym.trainers.training_env import prepare_training_env
 
-    from dagger_gym.experts import expert_for
-
-    expert = expert_for(env_id, **env_kwargs)
-    env = make_vec_env(
-        env_id,
-        n_envs=n_envs,
-        env_kwargs=env_kwargs,
-        wrapper_class=trainer.wrap_training_env,
-        wrapper_kwargs={"expert": expert},
-    )
-    return env, expert
+    return prepare_training_env(env_id, None, trainer.wrap_training_env, n_envs, env_kwargs)

@@ -214,3 +214,19 @@ def test_importing_the_package_does_not_import_minari():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     )
     assert result.stdout.strip() == "False"
+
+
+def test_bc_fits_from_an_exported_minari_dataset(minari):
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    from dagger_gym.trainers import BC
+
+    teacher = BC("MlpPolicy", "CartPole-v1", steps_per_round=500, n_eval_episodes=0, seed=0)
+    teacher.learn(1000)
+    teacher.dataset.to_minari("dagger_gym/cartpole/bc-v0")
+    student = BC("MlpPolicy", "CartPole-v1", n_eval_episodes=0, seed=1)
+    student.fit("dagger_gym/cartpole/bc-v0", n_updates=2)  # a local Minari id
+    assert len(student.dataset) == 1000
+    np.testing.assert_array_equal(student.dataset.actions, teacher.dataset.actions)
+    mean, _ = evaluate_policy(student, gym.make("CartPole-v1"), n_eval_episodes=5)
+    assert mean >= 400  # the expert's 1,000 labels teach CartPole

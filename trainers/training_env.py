@@ -26,13 +26,16 @@ EnvWrapper = Callable[[gym.Env[Any, Any], Expert], gym.Env[Any, Any]]
 """A trainer's ``wrap_training_env``: wraps one env with the expert that labels it."""
 
 
-def resolve_expert(expert: Any, env: str | gym.Env[Any, Any] | VecEnv) -> Expert:
+def resolve_expert(
+    expert: Any, env: str | gym.Env[Any, Any] | VecEnv, env_kwargs: dict[str, Any] | None = None
+) -> Expert:
     """The expert as an :class:`~dagger_gym.experts.Expert`, checked against ``env``'s actions.
 
     Args:
         expert: An Expert, an SB3 model or policy, a callable on a batch of observations,
             ``"env"``, or None for the expert dagger-gym ships for the task.
         env: An env id, a Gymnasium env or a VecEnv (its spec names the task).
+        env_kwargs: Arguments of an env given by id (an env's own expert may depend on them).
 
     Returns:
         The expert.
@@ -41,7 +44,11 @@ def resolve_expert(expert: Any, env: str | gym.Env[Any, Any] | VecEnv) -> Expert
         ValueError: If no expert is given and none is shipped for the task.
     """
     if isinstance(env, str):
-        action_space = gym.make(env).action_space
+        if expert is None:
+            resolved = expert_for(env, **(env_kwargs or {}))
+            check_action_space(resolved, gym.make(env, **(env_kwargs or {})).action_space)
+            return resolved
+        action_space = gym.make(env, **(env_kwargs or {})).action_space
         source: Any = env
     elif isinstance(env, VecEnv):
         action_space = env.action_space
@@ -65,6 +72,7 @@ def prepare_training_env(
     expert: Any,
     wrap: EnvWrapper,
     n_envs: int = 1,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> tuple[VecEnv | None, Expert | None]:
     """Build or wrap the training env so that it labels itself; resolve the expert.
 
@@ -75,6 +83,7 @@ def prepare_training_env(
         expert: See :func:`resolve_expert`.
         wrap: The trainer's ``wrap_training_env``.
         n_envs: Copies of an env given by id.
+        env_kwargs: Arguments of an env given by id (``gymnasium.make``'s keywords).
 
     Returns:
         The VecEnv (None for None) and the expert (None if it is to be resolved later, for a
@@ -83,9 +92,13 @@ def prepare_training_env(
     if env is None:
         return None, None if expert is None else as_expert(expert, None)
     if isinstance(env, str):
-        resolved = resolve_expert(expert, env)
+        resolved = resolve_expert(expert, env, env_kwargs)
         venv = make_vec_env(
-            env, n_envs=n_envs, wrapper_class=wrap, wrapper_kwargs={"expert": resolved}
+            env,
+            n_envs=n_envs,
+            env_kwargs=env_kwargs,
+            wrapper_class=wrap,
+            wrapper_kwargs={"expert": resolved},
         )
         return venv, resolved
     if isinstance(env, VecEnv):

@@ -67,8 +67,10 @@ def test_total_timesteps_is_checked():
     with pytest.raises(ValueError, match="at least 1"):
         model.learn(0)
     with pytest.raises(TypeError, match="integer"):
-        model.learn(1e3)
+        model.learn(100.5)
     assert len(model.dataset) == 0
+    model.learn(1e2)  # a whole float, as SB3 users write learn(1e5)
+    assert len(model.dataset) == 100
 
 
 @pytest.mark.parametrize("n_envs", [1, 3, 4])

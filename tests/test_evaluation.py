@@ -147,3 +147,22 @@ def test_all_walks_the_list_once_and_weights_the_task_metrics():
     assert stats["eval_mean_ep_length"] == pytest.approx(2.0)  # words of 1, 2 and 3 steps
     assert stats["eval_accuracy"] == pytest.approx((1.0 * 1 + 0.5 * 2 + 0.0 * 5) / 8)
     assert evaluator.evaluate(AngleRule(), None)["eval_mean_ep_length"] == pytest.approx(2.0)
+
+
+def test_a_mixture_is_scored_on_the_same_draws_every_round():
+    from dagger_gym.trainers import SMILe
+
+    model = SMILe(
+        "MlpPolicy",
+        "CartPole-v1",
+        alpha=0.5,
+        steps_per_round=100,
+        n_eval_episodes=3,
+        learner_kwargs={"gradient_steps": 3},
+        seed=0,
+    )
+    model.learn(200)
+    first = model._evaluator.run_episodes(model.policy, model.env)
+    model.policy.predict(np.zeros((5, 4), dtype=np.float32))  # moves the mixture's generator
+    second = model._evaluator.run_episodes(model.policy, model.env)
+    np.testing.assert_array_equal(first.rewards, second.rewards)

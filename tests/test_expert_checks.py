@@ -331,3 +331,33 @@ def test_an_error_labelling_the_terminal_observation_is_raised_too():
             labeller.after_step(obs, infos, dones)
     assert dones[0] and "after the step that ended its episode" in str(error.value)
     venv.close()
+
+
+class _BrokenPrivilegedEnv(gym.Env):
+    """An env whose own expert_action() raises (a privileged expert with a bug)."""
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+    action_space = gym.spaces.Discrete(2)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return np.zeros(2, dtype=np.float32), {}
+
+    def step(self, action):
+        return np.zeros(2, dtype=np.float32), 0.0, False, False, {}
+
+    def expert_action(self):
+        raise RuntimeError("planner bug")
+
+
+def test_a_dead_worker_of_an_unwrapped_vecenv_says_how_to_see_the_traceback():
+    from dagger_gym.experts import EnvExpert
+
+    env = SubprocVecEnv([_BrokenPrivilegedEnv, _BrokenPrivilegedEnv], start_method="fork")
+    try:
+        labeller = ExpertLabeller(env, EnvExpert(env.action_space))
+        with pytest.raises(ExpertError, match=r"worker died.*defer_errors=True"):
+            labeller.after_reset(env.reset())
+    finally:
+        for remote in env.remotes:  # the workers are dead: close the pipes, not the workers
+            remote.close()

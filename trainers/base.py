@@ -282,6 +282,8 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
         Returns:
             self.
         """
+        if isinstance(total_timesteps, float) and total_timesteps.is_integer():
+            total_timesteps = int(total_timesteps)  # learn(1e5), as SB3 users write it
         if isinstance(total_timesteps, bool) or not isinstance(total_timesteps, int | np.integer):
             raise TypeError(f"total_timesteps must be an integer, got {total_timesteps!r}.")
         if total_timesteps < 1:

@@ -12,6 +12,7 @@ e.g. a word's number of characters, so the handwriting task's mean is the charac
 
 from __future__ import annotations
 
+import contextlib
 import warnings
 from dataclasses import dataclass, field
 from typing import Any
@@ -137,6 +138,11 @@ class RoundEvaluator:
         Returns:
             The episodes, episode ``k`` (reset with ``seed + k``) at position ``k``.
         """
+        seeded_draws = getattr(policy, "seeded_draws", None)  # mixtures: the same draws each round
+        with seeded_draws(self.seed) if callable(seeded_draws) else contextlib.nullcontext():
+            return self._run_episodes(policy, training_env)
+
+    def _run_episodes(self, policy: Any, training_env: VecEnv) -> EvaluationEpisodes:
         env = self._environment(training_env)
         n_envs = env.num_envs
         episodes = EvaluationEpisodes()

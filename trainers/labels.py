@@ -89,7 +89,17 @@ class ExpertLabeller:
         """Label here: observation experts on the batch, privileged ones via the envs."""
         rows = [int(i) for i in indices]
         if self.expert.privileged:
-            actions = self.env.env_method("expert_action", indices=rows)
+            try:
+                actions = self.env.env_method("expert_action", indices=rows)
+            except (EOFError, BrokenPipeError, ConnectionResetError) as error:
+                # SubprocVecEnv: the env's expert_action() raised and took its worker with it.
+                raise ExpertError(
+                    f"A VecEnv worker died while {self.expert!r} computed expert_action() for "
+                    f"envs {rows} ({type(error).__name__}). To see the expert's own traceback, "
+                    "wrap each env in QueryExpert(env, expert, defer_errors=True), e.g. "
+                    "make_vec_env(..., wrapper_class=DAgger.wrap_training_env, "
+                    "wrapper_kwargs={'expert': expert})."
+                ) from error
             return self._checked(actions, rows)
         return self.expert.label_batch(obs, where=self._row_place(rows))
 

@@ -10,8 +10,9 @@ draws it through :meth:`MixturePolicy.draw_components` and :meth:`MixturePolicy.
 
 from __future__ import annotations
 
+import contextlib
 import copy
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
@@ -228,6 +229,20 @@ class MixturePolicy(BasePolicy):
         return self.expert_weight, self.weights * (1.0 - self.expert_weight)
 
     # ------------------------------------------------------------------ draws
+    @contextlib.contextmanager
+    def seeded_draws(self, seed: int | None) -> Iterator[None]:
+        """Draw components from a generator seeded with ``seed`` inside the block only.
+
+        The round evaluator uses it so that a mixture is scored on the same component draws
+        every round (its own generator, and so later predictions, are left as they were).
+        """
+        saved = self._rng
+        self._rng = np.random.default_rng(seed)
+        try:
+            yield
+        finally:
+            self._rng = saved
+
     def reseed(self, seed: int | None) -> None:
         """Restart the generator of the draws from ``seed``."""
         self.seed = seed

@@ -1,19 +1,23 @@
-"""The tasks dagger-gym registers with Gymnasium (``DaggerGym/...`` ids)."""
+"""The tasks dagger-gym registers with Gymnasium (``DaggerGym/...`` ids).
+
+One sub-package per task family (dynamics, task, expert, render); each has a ``registration``
+module whose ``register()`` adds its ids. :data:`FAMILIES` is the explicit list.
+"""
 
 from __future__ import annotations
 
-import gymnasium as gym
+import importlib
 
-__all__ = ["register_envs"]
+__all__ = ["FAMILIES", "register_envs"]
+
+FAMILIES = ("handwriting",)
+"""The task families, in registration order."""
 
 
 def register_envs() -> None:
     """Register every dagger-gym task with Gymnasium; calling it twice is harmless."""
-    if "DaggerGym/Handwriting-v0" not in gym.registry:
-        gym.register(
-            id="DaggerGym/Handwriting-v0",
-            entry_point="dagger_gym.envs.handwriting:HandwritingEnv",
-        )
+    for family in FAMILIES:
+        importlib.import_module(f"dagger_gym.envs.{family}.registration").register()
 
 
 register_envs()

@@ -194,3 +194,24 @@ def test_dagger_with_a_linear_policy_imitates_the_cartpole_expert():
     env.reset(seed=2024)
     mean, _ = evaluate_policy(model, env, n_eval_episodes=20, deterministic=True, warn=False)
     assert mean >= 475
+
+
+@pytest.mark.parametrize("loss", ["hinge", "squared_hinge", "logistic"])
+def test_one_linear_classifier_per_button_learns_multibinary_labels(loss):
+    """The reference's platformer learner: one linear SVM per button (MultiBinary actions)."""
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(600, D)).astype(np.float32)
+    weights = rng.normal(size=(D, 3))
+    buttons = (obs @ weights > 0).astype(np.int8)  # linearly separable per button
+    space = gym.spaces.MultiBinary(3)
+    dataset = AggregatedDataset(_box(), space)
+    dataset.extend(obs, buttons, round_number=1, episodes=np.zeros(600), steps=np.arange(600))
+    policy = LinearPolicy(_box(), space, _constant, loss=loss, l2=1e-4)
+    learner = ConvexFTL()
+    learner.setup(policy, None)
+    learner.update(dataset, np.arange(600), 1)
+    predicted, _ = policy.predict(obs, deterministic=True)
+    assert predicted.shape == (600, 3) and space.contains(predicted[0])
+    assert np.mean(predicted == buttons) > 0.97
+    with pytest.raises(ValueError, match="one binary classifier per button"):
+        LinearPolicy(_box(), space, _constant, loss="ridge")

@@ -1,6 +1,11 @@
 """Policies beyond SB3's: mixtures (SMILe, SEARN), non-stationary (forward training), linear."""
 
-from dagger_gym.policies.linear import BOX_LOSSES, DISCRETE_LOSSES, LinearPolicy
+from dagger_gym.policies.linear import (
+    BOX_LOSSES,
+    DISCRETE_LOSSES,
+    MULTI_BINARY_LOSSES,
+    LinearPolicy,
+)
 from dagger_gym.policies.mixture import MixturePolicy
 from dagger_gym.policies.nonstationary import NonStationaryPolicy
 from dagger_gym.policies.protocol import TrainablePolicy, WeightedMixture, is_composite
@@ -8,6 +13,7 @@ from dagger_gym.policies.protocol import TrainablePolicy, WeightedMixture, is_co
 __all__ = [
     "BOX_LOSSES",
     "DISCRETE_LOSSES",
+    "MULTI_BINARY_LOSSES",
     "LinearPolicy",
     "MixturePolicy",
     "NonStationaryPolicy",

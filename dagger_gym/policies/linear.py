@@ -22,12 +22,15 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 from torch.nn import functional as F
 
-__all__ = ["BOX_LOSSES", "DISCRETE_LOSSES", "LinearPolicy"]
+__all__ = ["BOX_LOSSES", "DISCRETE_LOSSES", "MULTI_BINARY_LOSSES", "LinearPolicy"]
 
 DISCRETE_LOSSES = ("hinge", "hinge_pairs", "squared_hinge", "logistic", "ridge")
 """Losses of :class:`LinearPolicy` for ``Discrete`` action spaces."""
 BOX_LOSSES = ("ridge",)
 """Losses of :class:`LinearPolicy` for ``Box`` action spaces."""
+MULTI_BINARY_LOSSES = ("hinge", "squared_hinge", "logistic")
+"""Losses of :class:`LinearPolicy` for ``MultiBinary`` action spaces: one binary classifier per
+button (the reference's platformer learner, one linear SVM per button)."""
 
 
 def _n_outputs(action_space: gym.Space[Any], loss: str) -> int:
@@ -57,9 +60,16 @@ def _n_outputs(action_space: gym.Space[Any], loss: str) -> int:
                 f"{list(BOX_LOSSES)} (classification losses need Discrete actions)."
             )
         return int(np.prod(action_space.shape))
+    if isinstance(action_space, gym.spaces.MultiBinary):
+        if loss not in MULTI_BINARY_LOSSES:
+            raise ValueError(
+                f"LinearPolicy has no loss {loss!r} for a MultiBinary action space; choose one "
+                f"of {list(MULTI_BINARY_LOSSES)} (one binary classifier per button)."
+            )
+        return int(np.prod(action_space.shape))
     raise ValueError(
         f"LinearPolicy does not support {type(action_space).__name__} action spaces (only "
-        "Discrete and Box); use MlpPolicy for them."
+        "Discrete, Box and MultiBinary); use MlpPolicy for them."
     )
 
 
@@ -88,9 +98,15 @@ class LinearPolicy(BasePolicy):
     * Box actions: ``"ridge"``, ``1/2 ||s - a||^2`` (ridge regression); the action is ``s``,
       clipped to the action bounds by :meth:`predict`.
 
+    * MultiBinary actions (buttons): one binary classifier per button, score ``s_k``, label
+      ``y_k`` in {0, 1} read as ``t_k = 2 y_k - 1``; the button is pressed where ``s_k > 0``.
+      ``"hinge"``: ``sum_k max(0, 1 - t_k s_k)`` (one linear SVM per button, the reference's
+      platformer learner); ``"squared_hinge"``: its square; ``"logistic"``: binary
+      cross-entropy per button.
+
     Args:
         observation_space: The observation space.
-        action_space: ``Discrete`` or ``Box``.
+        action_space: ``Discrete``, ``Box`` or ``MultiBinary``.
         lr_schedule: Learning-rate schedule of :attr:`optimizer` (used by gradient learners;
             :class:`~dagger_gym.learners.ConvexFTL` ignores it).
         loss: The loss (see above).
@@ -138,6 +154,7 @@ class LinearPolicy(BasePolicy):
         self.l2 = float(l2)
         self.bias = bool(bias)
         self.discrete = isinstance(action_space, gym.spaces.Discrete)
+        self.buttons = isinstance(action_space, gym.spaces.MultiBinary)
         self.features_extractor = self.make_features_extractor()
         self.features_dim = self.features_extractor.features_dim
         self.linear = nn.Linear(self.features_dim, n_outputs, bias=self.bias)
@@ -190,6 +207,8 @@ class LinearPolicy(BasePolicy):
         scores = self(observation)
         if self.discrete:
             return scores.argmax(dim=1)
+        if self.buttons:
+            return (scores > 0).to(torch.int8).reshape((-1, *self.action_space.shape))  # type: ignore[misc]
         return scores.reshape((-1, *self.action_space.shape))  # type: ignore[misc]
 
     # ------------------------------------------------------------------ losses
@@ -210,6 +229,8 @@ class LinearPolicy(BasePolicy):
         outputs = self.outputs(obs)
         if self.discrete:
             data = self._classification_loss(outputs, actions.long().reshape(-1))
+        elif self.buttons:
+            data = self._button_loss(outputs, actions.reshape(outputs.shape).to(outputs.dtype))
         else:
             target = actions.to(outputs.dtype).reshape(outputs.shape)
             data = 0.5 * (outputs - target).pow(2).sum(dim=1)
@@ -245,6 +266,14 @@ class LinearPolicy(BasePolicy):
         gap = costs.max(dim=1).values - costs.min(dim=1).values
         data = self._classification_loss(outputs, costs.argmin(dim=1))
         return gap * data + self.regulariser()
+
+    def _button_loss(self, outputs: torch.Tensor, pressed: torch.Tensor) -> torch.Tensor:
+        """One binary loss per button, summed: ``pressed`` is 0/1, ``outputs`` the scores."""
+        if self.loss == "logistic":
+            per_button = F.binary_cross_entropy_with_logits(outputs, pressed, reduction="none")
+            return per_button.sum(dim=1)
+        margins = F.relu(1.0 - (2.0 * pressed - 1.0) * outputs)
+        return (margins.pow(2) if self.loss == "squared_hinge" else margins).sum(dim=1)
 
     def _classification_loss(self, outputs: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
         if self.loss == "logistic":

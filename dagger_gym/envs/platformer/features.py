@@ -1,0 +1,142 @@
+"""The reference's platformer features: a binary grid around the player, actions and state.
+
+Ross, Gordon & Bagnell (AISTATS 2011, §5.2) describe Super Mario Bros by a 22x22 grid of
+cells around Mario with binary features per cell over the last 4 frames, the last 6 actions
+and Mario's state, learned by one linear SVM per button. This module builds the same kind of
+flat 0/1 vector. Each cell is one tile; its channels (:data:`CHANNELS`) say whether the tile
+is solid, holds a living enemy, is part of a pit (where the ground is missing, down to the
+bottom of the view), or is the goal column.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dagger_gym.envs.platformer.physics import (
+    DEAD,
+    JUMP_HELD,
+    ON_GROUND,
+    PLAYER_H,
+    PLAYER_W,
+    WALK_SPEED,
+    State,
+)
+from dagger_gym.envs.platformer.stage import (
+    EMPTY,
+    ENEMY_H,
+    ENEMY_W,
+    GROUND_ROWS,
+    N_ROWS,
+    TILE,
+    Stage,
+)
+
+__all__ = [
+    "CHANNELS",
+    "N_ACTIONS_KEPT",
+    "N_FRAMES",
+    "STATE_FEATURES",
+    "FeatureMaker",
+    "action_bits",
+    "observation_size",
+    "state_bits",
+]
+
+CHANNELS = ("solid", "enemy", "pit", "goal")
+"""The binary channels of a cell."""
+N_FRAMES = 4
+"""Frames of the grid in an observation (the current one and the 3 before)."""
+N_ACTIONS_KEPT = 6
+"""Past actions in an observation."""
+STATE_FEATURES = (
+    "on_ground",
+    "can_jump",
+    "moving_right",
+    "moving_left",
+    "rising",
+    "falling",
+    "running",
+)
+"""The player's state bits, in order."""
+
+_BITS = np.array([[(a >> b) & 1 for b in range(4)] for a in range(16)], dtype=np.uint8)
+_BITS.setflags(write=False)
+
+
+def observation_size(grid_size: int) -> int:
+    """Length of the flat observation for a ``grid_size`` x ``grid_size`` grid."""
+    return N_FRAMES * len(CHANNELS) * grid_size**2 + 4 * N_ACTIONS_KEPT + len(STATE_FEATURES)
+
+
+def action_bits(buttons: int) -> np.ndarray:
+    """The 4 button bits (left, right, jump, speed) of a button int (read-only)."""
+    return _BITS[buttons]
+
+
+def state_bits(state: State) -> np.ndarray:
+    """The player's state as :data:`STATE_FEATURES` bits."""
+    _, _, vx, vy, _, _, flags = state
+    on_ground = bool(flags & ON_GROUND) and not flags & DEAD
+    return np.array(
+        [
+            on_ground,
+            on_ground and not flags & JUMP_HELD,
+            vx > 0,
+            vx < 0,
+            vy > 0,
+            vy < 0 and not on_ground,
+            abs(vx) > WALK_SPEED,
+        ],
+        dtype=np.uint8,
+    )
+
+
+class FeatureMaker:
+    """Grids of one stage: the static channels are sliced from a padded map built once.
+
+    Args:
+        stage: The stage.
+        grid_size: Cells per side of the grid; the player's cell is at ``grid_size // 2``
+            (row and column); row 0 of the grid is the top.
+    """
+
+    def __init__(self, stage: Stage, grid_size: int) -> None:
+        """Build the padded static map of ``stage``."""
+        self.stage = stage
+        self.grid_size = grid_size
+        pad = grid_size
+        n_cols = stage.n_cols
+        # Channels x rows x columns, rows flipped so that index 0 is the top of the world.
+        static = np.zeros((len(CHANNELS), N_ROWS + 2 * pad, n_cols + 2 * pad), dtype=np.uint8)
+        tiles = stage.tiles[::-1]
+        inner = (slice(pad, pad + N_ROWS), slice(pad, pad + n_cols))
+        static[0][inner] = tiles != EMPTY
+        gaps = stage.gap_columns()
+        below = slice(pad + N_ROWS - GROUND_ROWS, None)
+        static[2, below, pad : pad + n_cols] = gaps[None, :]
+        static[0, pad + N_ROWS :, pad : pad + n_cols] = ~gaps[None, :]
+        static[0, :, :pad] = 1  # the wall left of the start
+        static[0, :, pad + n_cols :] = 1
+        static[3, :, pad + stage.goal_col] = 1
+        static.setflags(write=False)
+        self._static = static
+        self._pad = pad
+
+    def frame(self, state: State) -> np.ndarray:
+        """The grid around the player, flat, ``len(CHANNELS) * grid_size**2`` uint8."""
+        x, y, _, _, tick, alive, _ = state
+        size, half, pad = self.grid_size, self.grid_size // 2, self._pad
+        col = (x + PLAYER_W // 2) // TILE
+        row = min(max((y + PLAYER_H // 2) // TILE, size - half - 1 - pad), N_ROWS - 1 + pad - half)
+        left = col - half + pad
+        top = N_ROWS - 1 - (row + half) + pad
+        grid = self._static[:, top : top + size, left : left + size].copy()
+        enemies = self.stage.enemies
+        for i in range(len(enemies)):
+            if alive >> i & 1:
+                enemy = enemies[i]
+                cell_col = (enemy.x_at(tick) + ENEMY_W // 2) // TILE - col + half
+                cell_row = row + half - (enemy.y + ENEMY_H // 2) // TILE
+                if 0 <= cell_col < size and 0 <= cell_row < size:
+                    grid[1, cell_row, cell_col] = 1
+        return grid.reshape(-1)

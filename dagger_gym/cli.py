@@ -6,6 +6,7 @@ Examples::
     dagger-gym train --algo bc --env Pendulum-v1 --hyperparams rollout_steps=1000 --seed 3
     dagger-gym eval --algo dagger --env CartPole-v1 --model logs/dagger/CartPole-v1_1
     dagger-gym plot logs/dagger/CartPole-v1_1 logs/bc/CartPole-v1_1 --output curves.png
+    dagger-gym play --env DaggerGym/Kart-v0 --algo hg-dagger --rounds 5
     dagger-gym list
     dagger-gym export logs/dagger/CartPole-v1_1 --format minari
     dagger-gym data ocr letter.data -o ocr_letters.npz
@@ -23,6 +24,7 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
+from dagger_gym.play import add_play_arguments
 from dagger_gym.runs import (
     RunError,
     check_env_id,
@@ -130,6 +132,13 @@ def train(args: argparse.Namespace) -> Path:
     plot_runs([run_dir], run_dir / "learning_curve.png", metric, names=[args.algo], title=args.env)
     print(f"Run written to {run_dir}")
     return run_dir
+
+
+def play(args: argparse.Namespace) -> Path:
+    """Play rounds with the human as the expert (:mod:`dagger_gym.play`); write the run folder."""
+    from dagger_gym.play import run_play
+
+    return run_play(args, _overrides(args.hyperparams or []))
 
 
 def _has_column(run_dir: Path, column: str) -> bool:
@@ -340,6 +349,10 @@ def build_parser() -> argparse.ArgumentParser:
     plot_parser.add_argument("--names", help="comma-separated legend names, one per run")
     plot_parser.add_argument("--title")
     plot_parser.set_defaults(handler=plot)
+
+    play_parser = commands.add_parser("play", help="be the expert: label with the keyboard")
+    add_play_arguments(play_parser)
+    play_parser.set_defaults(handler=play)
 
     list_parser = commands.add_parser("list", help="list algorithms, zoo entries and tasks")
     list_parser.set_defaults(handler=list_tasks)

@@ -153,9 +153,12 @@ def make_run(
     seed: int = 0,
     verbose: int = 0,
     conf_file: str | None = None,
+    *,
+    expert: Any = None,
+    env_kwargs_update: dict[str, Any] | None = None,
     **trainer_kwargs: Any,
 ) -> tuple[Any, int, dict[str, Any]]:
-    """Build a trainer from the zoo, as ``dagger-gym train`` does.
+    """Build a trainer from the zoo, as ``dagger-gym train`` (and ``play``) do.
 
     Args:
         algo: Algorithm name.
@@ -165,6 +168,9 @@ def make_run(
         seed: The seed.
         verbose: Verbosity of the trainer.
         conf_file: A YAML file to use instead of the shipped zoo file.
+        expert: The expert (default: the one shipped for the task); ``play`` gives the human.
+        env_kwargs_update: Env arguments added to the zoo's ``env_kwargs`` for this run only,
+            not recorded in the resolved hyperparameters (``play``'s ``render_mode``).
         **trainer_kwargs: Extra constructor arguments (``checkpoint_dir``, ...).
 
     Returns:
@@ -188,8 +194,9 @@ def make_run(
     env_kwargs = params.pop("env_kwargs", None) or {}
     if not isinstance(env_kwargs, dict):
         raise RunError(f"env_kwargs of {where} must be a mapping, got {env_kwargs!r}.")
+    env_kwargs = {**env_kwargs, **(env_kwargs_update or {})}
     try:
-        env, expert = _make_training_env(trainer, env_id, n_envs, env_kwargs)
+        env, expert = _make_training_env(trainer, env_id, n_envs, env_kwargs, expert)
     except FileNotFoundError as error:  # the task's data (the OCR words) are not there
         raise RunError(str(error)) from error
     except (TypeError, ValueError) as error:
@@ -235,8 +242,8 @@ def _constructor_message(
 
 
 def _make_training_env(
-    trainer: Any, env_id: str, n_envs: int, env_kwargs: dict[str, Any]
+    trainer: Any, env_id: str, n_envs: int, env_kwargs: dict[str, Any], expert: Any = None
 ) -> tuple[Any, Any]:
     from dagger_gym.trainers.training_env import prepare_training_env
 
-    return prepare_training_env(env_id, None, trainer.wrap_training_env, n_envs, env_kwargs)
+    return prepare_training_env(env_id, expert, trainer.wrap_training_env, n_envs, env_kwargs)

@@ -5,6 +5,7 @@ from dagger_gym.trainers.base import ImitationAlgorithm
 from dagger_gym.trainers.bc import BC
 from dagger_gym.trainers.dagger import DAgger
 from dagger_gym.trainers.forward import ForwardTraining
+from dagger_gym.trainers.hg_dagger import HGDAgger
 from dagger_gym.trainers.mixture import MixtureTrainer
 from dagger_gym.trainers.schedules import make_beta_schedule
 from dagger_gym.trainers.searn import SEARN
@@ -18,6 +19,7 @@ ALGOS: dict[str, type[ImitationAlgorithm]] = {
     "searn": SEARN,
     "forward": ForwardTraining,
     "aggrevate": AggreVaTe,
+    "hg-dagger": HGDAgger,
 }
 """Algorithm names (as in ``dagger-gym train --algo NAME``) to trainer classes."""
 
@@ -28,6 +30,7 @@ __all__ = [
     "AggreVaTe",
     "DAgger",
     "ForwardTraining",
+    "HGDAgger",
     "ImitationAlgorithm",
     "MixtureTrainer",
     "ModelFileError",

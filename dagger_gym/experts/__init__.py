@@ -9,6 +9,8 @@ from dagger_gym.experts.base import (
     as_expert,
     check_action_space,
 )
+from dagger_gym.experts.human import HumanExpert, InterveningExpert
+from dagger_gym.experts.human_input import HumanInput, KeyMap, PygameKeySource, ScriptedKeySource
 from dagger_gym.experts.registry import (
     SHIPPED_EXPERTS,
     expert_for,
@@ -23,7 +25,13 @@ __all__ = [
     "EnvExpert",
     "Expert",
     "ExpertError",
+    "HumanExpert",
+    "HumanInput",
+    "InterveningExpert",
+    "KeyMap",
+    "PygameKeySource",
     "SB3Expert",
+    "ScriptedKeySource",
     "as_expert",
     "check_action_space",
     "expert_for",

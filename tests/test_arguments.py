@@ -157,3 +157,24 @@ def test_online_stability_does_not_shrink_with_an_unstable_learner():
     stability = _stability(_Unstable(gradient_steps=20), None)
     assert np.mean(stability[-3:]) > 0.5 * np.mean(stability[:3])
     assert min(stability) > 0.1
+
+
+def test_a_round_can_end_with_the_episode():
+    model = DAgger(
+        "MlpPolicy",
+        "CartPole-v1",
+        round_ends="episode",
+        steps_per_round=300,
+        learner_kwargs={"gradient_steps": 5},
+        **FAST,
+    )
+    model.learn(2000)
+    data = model.dataset
+    sizes = [int(np.sum(data.rounds == r)) for r in np.unique(data.rounds)]
+    for round_number in np.unique(data.rounds)[:-1]:
+        last = np.flatnonzero(data.rounds == round_number)[-1]
+        # a round ends with its episode (the next round starts one) or at the 300-step cap
+        assert data.steps[last + 1] == 0 or sizes[round_number - 1] == 300
+    assert min(sizes) < 300 and max(sizes) == 300
+    with pytest.raises(ValueError, match="Did you mean 'episode'"):
+        DAgger("MlpPolicy", "CartPole-v1", round_ends="episodes")

@@ -19,6 +19,7 @@ __all__ = [
     "RENAMED",
     "check_eval_episodes",
     "check_n_envs",
+    "check_round_ends",
     "check_round_size",
     "refuse_hedge",
     "renamed_arguments",
@@ -67,6 +68,16 @@ def check_round_size(steps_per_round: Any) -> int:
             "round has to collect data. Use e.g. steps_per_round=1000."
         )
     return int(steps_per_round)
+
+
+def check_round_ends(round_ends: Any) -> str:
+    """``round_ends`` is ``"steps"`` or ``"episode"``."""
+    if round_ends not in ("steps", "episode"):
+        raise ValueError(
+            f"round_ends must be 'steps' or 'episode', got {round_ends!r}."
+            f"{did_you_mean(round_ends, ['steps', 'episode'])}"
+        )
+    return str(round_ends)
 
 
 def check_n_envs(n_envs: Any, env: Any) -> int:

@@ -51,6 +51,7 @@ from dagger_gym.policies import LinearPolicy, is_composite
 from dagger_gym.trainers.arguments import (
     check_eval_episodes,
     check_n_envs,
+    check_round_ends,
     check_round_size,
     renamed_arguments,
     round_only_defaults,
@@ -95,6 +96,9 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
         steps_per_round: Environment steps collected per round (over all envs), like PPO's
             ``n_steps * n_envs``. With several envs the round's last vectorised step keeps
             only the rows needed, so that a round adds exactly this many samples.
+        round_ends: ``"steps"`` (a round is ``steps_per_round`` steps) or ``"episode"`` (a
+            round ends once as many episodes have ended in it as there are envs, e.g. one lap
+            of the kart per round as in the reference's Figure 7; ``steps_per_round`` caps it).
         learner: The online learner (:mod:`dagger_gym.learners`) or its name; default
             warm-started Follow-the-Leader.
         learner_kwargs: Constructor arguments of a learner given by name.
@@ -140,6 +144,7 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
         env: GymEnv | str | None,
         expert: Expert | Any = None,
         steps_per_round: int = 1000,
+        round_ends: str = "steps",
         learner: OnlineLearner | str | None = None,
         learner_kwargs: dict[str, Any] | None = None,
         learning_rate: float | Callable[[float], float] = 1e-3,
@@ -163,6 +168,7 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
         steps_per_round = moved.get("steps_per_round", steps_per_round)
         deterministic_collection = moved.get("deterministic_collection", deterministic_collection)
         self.steps_per_round = check_round_size(steps_per_round)
+        self.round_ends = check_round_ends(round_ends)
         self.n_envs = check_n_envs(n_envs, env)
         self.checkpoint_dir = check_checkpoint_dir(checkpoint_dir)
         check_eval_episodes(n_eval_episodes, eval_env if eval_env is not None else env)
@@ -356,8 +362,11 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
         assert self.collector is not None and self.dataset is not None
         start = len(self.dataset)
 
+        episodes_ended = [0]
+
         def on_step(step: CollectedStep) -> bool:
             self.num_timesteps += step.counted
+            episodes_ended[0] += int(np.sum(step.dones))
             new_obs, rewards, dones, infos = step.observations, step.rewards, step.dones, step.infos
             self._update_info_buffer(infos, dones)
             self._last_obs = new_obs  # type: ignore[assignment]
@@ -367,13 +376,18 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
 
         callback.on_rollout_start()
         steps = min(self.steps_per_round, total_timesteps - self.num_timesteps)
-        counts_labels = type(self)._round_progress is not ImitationAlgorithm._round_progress
+        progress = None
+        if type(self)._round_progress is not ImitationAlgorithm._round_progress:
+            progress = lambda taken: self._round_progress(start, taken)  # noqa: E731
+        elif self.round_ends == "episode":  # a lap per env, or the step cap if it comes first
+            n_envs = self.collector.n_envs
+            progress = lambda taken: steps if episodes_ended[0] >= n_envs else taken  # noqa: E731
         completed = self.collector.collect(
             steps,
             act=self._behaviour_actions,
             record=self._record,
             on_step=on_step,
-            progress=(lambda taken: self._round_progress(start, taken)) if counts_labels else None,
+            progress=progress,
             budget_left=lambda: total_timesteps - self.num_timesteps,
             after_step=self._after_step,
         )

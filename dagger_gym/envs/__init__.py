@@ -10,7 +10,7 @@ import importlib
 
 __all__ = ["FAMILIES", "register_envs"]
 
-FAMILIES = ("handwriting", "platformer")
+FAMILIES = ("handwriting", "kart", "platformer")
 """The task families, in registration order."""
 
 

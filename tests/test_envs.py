@@ -14,6 +14,7 @@ from dagger_gym.envs.cloning import SupportsStateCloning
 # Arguments that make each env runnable without external data; a new env must be added here.
 TEST_KWARGS = {
     "DaggerGym/Handwriting-v0": {"synthetic": True},
+    "DaggerGym/Highway-v0": {},
     "DaggerGym/Kart-v0": {},
     "DaggerGym/Platformer-v0": {"stage_length": 640},
 }

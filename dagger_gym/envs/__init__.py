@@ -10,7 +10,7 @@ import importlib
 
 __all__ = ["FAMILIES", "register_envs"]
 
-FAMILIES = ("handwriting", "kart", "platformer")
+FAMILIES = ("handwriting", "highway", "kart", "platformer")
 """The task families, in registration order."""
 
 

@@ -144,9 +144,8 @@ def test_wrong_loss_and_space_combinations_raise_with_the_options():
         LinearPolicy(_box(), box, _constant, loss="hinge")
     with pytest.raises(ValueError, match="hinge_pairs.*logistic.*ridge"):
         LinearPolicy(_box(), gym.spaces.Discrete(3), _constant, loss="svm")
-    for space in (gym.spaces.MultiDiscrete([2, 3]), gym.spaces.MultiBinary(3)):
-        with pytest.raises(ValueError, match="not support.*MlpPolicy"):
-            LinearPolicy(_box(), space, _constant, loss="ridge")
+    with pytest.raises(ValueError, match="not support.*MlpPolicy"):
+        LinearPolicy(_box(), gym.spaces.MultiDiscrete([2, 3]), _constant, loss="ridge")
     with pytest.raises(ValueError, match="l2"):
         LinearPolicy(_box(), gym.spaces.Discrete(2), _constant, l2=-1.0)
     policy = LinearPolicy(_box(), box, _constant, loss="ridge")

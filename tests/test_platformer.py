@@ -260,3 +260,31 @@ def test_dagger_and_linear_svms_run_a_short_round():
     assert linear.dataset.actions.shape[1:] == (4,)
     action, _ = linear.predict(gym.make(ENV_ID, **SHORT).reset(seed=0)[0], deterministic=True)
     assert gym.spaces.MultiBinary(4).contains(np.asarray(action, dtype=np.int8))
+
+
+def test_discrete_buttons_play_the_planners_combinations():
+    from dagger_gym.envs.platformer.planner import ACTIONS
+
+    binary = gym.make(ENV_ID, **SHORT).unwrapped
+    discrete = gym.make(ENV_ID, **SHORT, discrete_buttons=True).unwrapped
+    assert discrete.action_space == gym.spaces.Discrete(len(ACTIONS))
+    gymnasium_check_env(discrete, skip_render_check=True)
+    binary.reset(seed=0, options={"stage_seed": 2})
+    discrete.reset(seed=0, options={"stage_seed": 2})
+    for _ in range(30):
+        index = discrete.expert_action()
+        buttons = binary.expert_action()
+        np.testing.assert_array_equal(
+            [(ACTIONS[index] >> bit) & 1 for bit in range(4)], buttons, "the same expert label"
+        )
+        a = discrete.step(index)
+        b = binary.step(buttons)
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1:4] == b[1:4]
+        if a[2] or a[3]:
+            break
+    discrete.reset(seed=0)
+    with pytest.raises(ValueError, match="discrete_buttons"):
+        discrete.step(len(ACTIONS))
+    with pytest.raises(ValueError, match="discrete_buttons"):
+        PlatformerEnv(discrete_buttons="yes")

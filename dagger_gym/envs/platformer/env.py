@@ -25,7 +25,7 @@ from dagger_gym.envs.platformer.physics import (
     advance,
     initial_state,
 )
-from dagger_gym.envs.platformer.planner import BeamPlanner
+from dagger_gym.envs.platformer.planner import ACTIONS, BeamPlanner
 from dagger_gym.envs.platformer.render import draw_view
 from dagger_gym.envs.platformer.stage import SUBUNITS, TILE_UNITS, Stage, generate_stage
 
@@ -61,6 +61,13 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
     (1/5 s, the reference's 5 Hz; 4 physics ticks of 1/20 s). Left and right together cancel.
     A jump needs the ground and a fresh press (release jump to jump again); holding it longer
     jumps higher (up to about 4 tiles).
+
+    With ``discrete_buttons=True`` the action space is ``Discrete(8)`` instead: the 8 button
+    combinations the planner searches (:data:`~dagger_gym.envs.platformer.planner.ACTIONS`:
+    right+speed, right+speed+jump, right, right+jump, none, jump, left, left+jump), for the
+    trainers that need Discrete actions (SEARN, AggreVaTe). The other 8 of the 16 combinations
+    add nothing (left+right cancel; speed only matters when moving), and the expert never
+    presses them, so its labels are the same in both spaces.
 
     ## Observation Space
 
@@ -100,6 +107,7 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
     - ``max_steps``: decisions before truncation (default 300).
     - ``stage_seed``: play this one stage at every reset (default None: a new stage each time).
     - ``planner_depth``, ``planner_beam_width``: the expert's search (default 6 and 4).
+    - ``discrete_buttons``: ``Discrete(8)`` button combinations instead of ``MultiBinary(4)``.
     - ``render_mode``: ``"rgb_array"`` (the view around the player, 224 x 384) or None.
 
     The expert is privileged: ``env.unwrapped.expert_action()`` is the beam-search planner's
@@ -109,7 +117,7 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
 
-    - v0: Initial version.
+    - v0: Initial version (``discrete_buttons`` added before the first release).
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 5}
@@ -123,6 +131,7 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
         stage_seed: int | None = None,
         planner_depth: int = 6,
         planner_beam_width: int = 4,
+        discrete_buttons: bool = False,
         render_mode: Literal["rgb_array"] | None = None,
     ) -> None:
         """Create the env; see the class docstring's Arguments section."""
@@ -136,7 +145,12 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}.")
         self.render_mode = render_mode
-        self.action_space = spaces.MultiBinary(4)
+        if not isinstance(discrete_buttons, (bool, np.bool_)):
+            raise ValueError(f"discrete_buttons must be True or False, got {discrete_buttons!r}.")
+        self.discrete_buttons = bool(discrete_buttons)
+        self.action_space: spaces.Space[Any] = (
+            spaces.Discrete(len(ACTIONS)) if self.discrete_buttons else spaces.MultiBinary(4)
+        )
         size = observation_size(self.grid_size)
         self.observation_space = spaces.Box(0, 1, shape=(size,), dtype=np.uint8)
         self._stage: Stage | None = None
@@ -221,6 +235,18 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _buttons(self, action: Any) -> int:
         array = np.asarray(action)
+        if self.discrete_buttons:
+            if array.shape not in ((), (1,)) or not np.issubdtype(array.dtype, np.integer):
+                raise ValueError(
+                    f"With discrete_buttons=True an action is one integer in [0, {len(ACTIONS)})"
+                    f" (an index into planner.ACTIONS), got {action!r}."
+                )
+            index = int(array.reshape(-1)[0])
+            if not 0 <= index < len(ACTIONS):
+                raise ValueError(
+                    f"With discrete_buttons=True an action is in [0, {len(ACTIONS)}), got {index}."
+                )
+            return ACTIONS[index]
         if array.shape != (4,) or not np.isin(array, (0, 1)).all():
             raise ValueError(
                 f"An action is 4 buttons (left, right, jump, speed), each 0 or 1 "
@@ -237,7 +263,8 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
 
         Raises:
             RuntimeError: Before the first reset or after the episode's end.
-            ValueError: If ``action`` is not 4 binary buttons.
+            ValueError: If ``action`` is not 4 binary buttons (or, with ``discrete_buttons``,
+                an index of a button combination).
         """
         physics = self._physics
         if physics is None or physics[6] & DONE or self._steps >= self.max_steps:
@@ -263,15 +290,20 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
         reward = (info["distance"] - before) / TILE_UNITS
         return self._observation(), reward, terminated, truncated, info
 
-    def expert_action(self) -> np.ndarray:
+    def expert_action(self) -> np.ndarray | int:
         """The planner's buttons at the true state, as a MultiBinary(4) int8 array.
+
+        With ``discrete_buttons=True``, the index of the combination in ``planner.ACTIONS``.
 
         Raises:
             RuntimeError: Before the first reset.
         """
         if self._physics is None or self._planner is None:
             raise RuntimeError("expert_action() needs an episode in progress: call reset() first.")
-        return action_bits(self._planner.act(self._physics)).astype(np.int8)
+        buttons = self._planner.act(self._physics)
+        if self.discrete_buttons:
+            return ACTIONS.index(buttons)
+        return action_bits(buttons).astype(np.int8)
 
     def get_state(self) -> dict[str, Any]:
         """A snapshot of everything that decides the env's future, for :meth:`set_state`."""

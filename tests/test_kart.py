@@ -249,3 +249,78 @@ def test_linear_ridge_policy_fits_the_expert_on_pixels():
         labels.append(float(label[0]))
         obs, *_ = env.step(label)
     assert np.mean(np.square(errors)) < 0.5 * np.var(labels), "ridge should explain the labels"
+
+
+@pytest.mark.parametrize("levels", [3, 5])  # values exact in float32
+def test_discrete_steering_steers_the_listed_values_and_labels_the_nearest(levels):
+    discrete, continuous = KartEnv(discrete_steering=levels), KartEnv()
+    assert discrete.action_space == gym.spaces.Discrete(levels)
+    steering = np.linspace(-1.0, 1.0, levels)
+    discrete.reset(seed=4), continuous.reset(seed=4)
+    for step in range(150):
+        label = discrete.expert_action()
+        command = continuous.expert_action()[0]
+        assert discrete.action_space.contains(label)
+        assert np.abs(steering - command).argmin() == label, "the label is the nearest value"
+        action = step % levels
+        first = discrete.step(action)
+        second = continuous.step(np.array([steering[action]], np.float32))
+        np.testing.assert_array_equal(first[0], second[0])
+        assert first[1:4] == second[1:4]
+    with pytest.raises(ValueError, match="integer in 0"):
+        discrete.step(levels)
+    with pytest.raises(ValueError, match="discrete_steering"):
+        KartEnv(discrete_steering=1)
+
+
+def test_discrete_steering_expert_and_batched_env():
+    env = KartEnv(discrete_steering=7)
+    terminated, info = expert_lap(env, 0)
+    assert terminated and info["task_metrics"]["falls_per_lap"] <= 0.05
+    venv = KartVecEnv.make(3, discrete_steering=7, max_steps=40)
+    singles = [KartEnv(discrete_steering=7, max_steps=40) for _ in range(3)]
+    venv.seed(1)
+    observations = venv.reset()
+    for i, single in enumerate(singles):
+        np.testing.assert_array_equal(single.reset(seed=1 + i)[0], observations[i])
+    for _ in range(39):  # the 40th step would restart the batched karts
+        labels = np.stack(venv.env_method("expert_action"))
+        assert labels.shape == (3,) and labels.dtype == np.int64
+        observations, *_ = venv.step(labels)
+        for i, single in enumerate(singles):
+            obs, *_ = single.step(labels[i])
+            np.testing.assert_array_equal(obs, observations[i])
+
+
+def test_min_bend_radius_bounds_the_bends_and_is_checked():
+    wide = KartEnv(min_bend_radius=20.0).track
+    tight = KartEnv().track
+    assert 1.0 / np.abs(wide.curvatures).max() > 1.0 / np.abs(tight.curvatures).max()
+    assert np.abs(wide.curvatures).max() * 20.0 < 1.2
+    with pytest.raises(ValueError, match="min_bend_radius"):
+        KartEnv(min_bend_radius=3.0)
+
+
+@pytest.mark.slow
+def test_supervised_learning_falls_where_dagger_learns_to_recover():
+    """The task's purpose (reference Figure 7): a ridge policy trained on the expert's laps
+    alone keeps falling; trained on its own laps labelled by the expert, it stops falling."""
+    from dagger_gym.trainers import BC, DAgger
+
+    falls = {}
+    for trainer in (BC, DAgger):
+        model = trainer(
+            "LinearPolicy",
+            gym.make(KART),
+            expert="env",
+            steps_per_round=2000,
+            round_ends="episode",
+            learner="convex_ftl",
+            n_eval_episodes=4,
+            policy_kwargs={"loss": "ridge", "l2": 1e-3},
+            seed=0,
+        )
+        model.learn(3000)  # three laps
+        falls[trainer.__name__] = model.round_history[-1]["eval_falls_per_lap"]
+    assert falls["BC"] >= 1.0, f"supervised learning should keep falling: {falls}"
+    assert falls["DAgger"] <= 0.5 * falls["BC"], f"DAgger should fall far less: {falls}"

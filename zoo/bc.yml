@@ -66,3 +66,48 @@ DaggerGym/Handwriting-v0@nostructure:
   n_eval_envs: 1
   return_best: false
   learner_kwargs: {gradient_steps: 2000, batch_size: 256}   # warm-started FTL
+
+# Highway (highway-env, the [highway] extra): 1 decision per second, 30-s episodes; the env runs
+# at about 70 steps/s, so a round is a few minutes of simulated traffic.
+DaggerGym/Highway-v0:
+  policy: MlpPolicy
+  n_timesteps: 3000
+  steps_per_round: 300
+  n_eval_episodes: 5
+  learner_kwargs: {gradient_steps: 500}
+
+# Platformer (reference Figure 8, "Supervised"): the expert plays; one linear SVM per button.
+DaggerGym/Platformer-v0:
+  policy: LinearPolicy
+  policy_kwargs: {loss: hinge, l2: 1.0e-4}
+  learning_rate: 0.005
+  steps_per_round: 5000
+  n_timesteps: 100000
+  n_eval_episodes: 20         # held-out stages, the same every round
+  return_best: false
+  learner_kwargs: {gradient_steps: 1000, batch_size: 256}   # warm-started FTL
+
+# Kart (reference Figure 7, "Supervised"): the expert drives; a ridge regression on the pixels
+# of the 25x19 image (lambda 1e-3, as the reference), refitted exactly on every lap so far.
+DaggerGym/Kart-v0:
+  policy: LinearPolicy
+  policy_kwargs: {loss: ridge, l2: 1.0e-3}   # mean squared error + 1e-3 ||W||^2 on pixels in [0, 1]
+  round_ends: episode
+  steps_per_round: 2000       # a cap: the round ends at the lap, about 1,000 steps
+  n_timesteps: 20000          # about 20 laps
+  n_eval_episodes: 10         # laps from fixed start seeds, the same every round
+  return_best: false
+  learner: convex_ftl
+
+# Kart, the control for SEARN's curve in Figure 7: supervised learning on SEARN's action space
+# (7 steering values, a ridge classifier on the pixels, lambda 1e-3).
+DaggerGym/Kart-v0@discrete:
+  policy: LinearPolicy
+  policy_kwargs: {loss: ridge, l2: 1.0e-3}
+  env_kwargs: {discrete_steering: 7}
+  round_ends: episode
+  steps_per_round: 2000       # a cap: the round ends at the lap, about 1,000 steps
+  n_timesteps: 20000          # about 20 laps
+  n_eval_episodes: 10         # laps from fixed start seeds, the same every round
+  return_best: false
+  learner: convex_ftl

@@ -67,3 +67,61 @@ DaggerGym/Handwriting-v0@mlp:
   n_eval_episodes: all        # every word of the test fold, once
   n_eval_envs: 1
   return_best: false
+
+# Highway (highway-env, the [highway] extra): 1 decision per second, 30-s episodes; the env runs
+# at about 70 steps/s, so a round is a few minutes of simulated traffic.
+DaggerGym/Highway-v0:
+  policy: MlpPolicy
+  n_timesteps: 3000
+  steps_per_round: 300
+  n_eval_episodes: 5
+  learner_kwargs: {gradient_steps: 500}
+
+# Platformer (reference Figure 8, Super Mario Bros): one linear SVM per button (hinge, lambda
+# 1e-4, trained by minibatch gradient steps as the reference's SGD); 20 rounds of 5,000 samples.
+# D0 (beta_i = 0^(i-1), the indicator) here; D0.5 and D0.9 are the variants @d05 and @d09.
+DaggerGym/Platformer-v0:
+  policy: LinearPolicy
+  policy_kwargs: {loss: hinge, l2: 1.0e-4}
+  learning_rate: 0.005
+  steps_per_round: 5000
+  n_timesteps: 100000
+  beta_schedule: indicator
+  n_eval_episodes: 20         # held-out stages, the same every round
+  return_best: false
+  learner_kwargs: {gradient_steps: 1000, batch_size: 256}   # warm-started FTL
+
+DaggerGym/Platformer-v0@d05:
+  policy: LinearPolicy
+  policy_kwargs: {loss: hinge, l2: 1.0e-4}
+  learning_rate: 0.005
+  steps_per_round: 5000
+  n_timesteps: 100000
+  beta_schedule: "exponential:0.5"
+  n_eval_episodes: 20
+  return_best: false
+  learner_kwargs: {gradient_steps: 1000, batch_size: 256}
+
+DaggerGym/Platformer-v0@d09:
+  policy: LinearPolicy
+  policy_kwargs: {loss: hinge, l2: 1.0e-4}
+  learning_rate: 0.005
+  steps_per_round: 5000
+  n_timesteps: 100000
+  beta_schedule: "exponential:0.9"
+  n_eval_episodes: 20
+  return_best: false
+  learner_kwargs: {gradient_steps: 1000, batch_size: 256}
+
+# Kart (reference Figure 7, "DAgger"): beta_i = I(i = 1); a ridge regression on the pixels of
+# the 25x19 image (lambda 1e-3), refitted exactly on the aggregated laps; a round is a lap.
+DaggerGym/Kart-v0:
+  policy: LinearPolicy
+  policy_kwargs: {loss: ridge, l2: 1.0e-3}   # mean squared error + 1e-3 ||W||^2 on pixels in [0, 1]
+  round_ends: episode
+  steps_per_round: 2000       # a cap: the round ends at the lap, about 1,000 steps
+  n_timesteps: 20000          # about 20 laps
+  n_eval_episodes: 10         # laps from fixed start seeds, the same every round
+  return_best: false
+  beta_schedule: indicator
+  learner: convex_ftl

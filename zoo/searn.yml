@@ -85,3 +85,63 @@ DaggerGym/Handwriting-v0@alpha0.1:
   alpha: 0.1
   cost_estimate: expert
   learner_kwargs: {gradient_steps: 2000, batch_size: 256}   # fitted on each round's data
+
+# Platformer (reference Figure 8: SEARN alpha 1 and 0.4). SEARN needs Discrete actions: the env's
+# discrete_buttons=True gives the 8 button combinations the planner searches. The cheap costs
+# (0 for the expert's combination, 1 for the others): rollouts would call the planner at every
+# simulated step (8 actions x 21 steps per sampled state, ~1-3 ms a label), far over budget.
+DaggerGym/Platformer-v0:
+  policy: LinearPolicy
+  policy_kwargs: {loss: hinge, l2: 1.0e-4}
+  learning_rate: 0.005
+  env_kwargs: {discrete_buttons: true}
+  steps_per_round: 5000
+  n_timesteps: 100000
+  alpha: 0.4
+  cost_estimate: expert
+  n_eval_episodes: 20
+  return_best: false
+  learner_kwargs: {gradient_steps: 1000, batch_size: 256}
+
+DaggerGym/Platformer-v0@alpha1:
+  policy: LinearPolicy
+  policy_kwargs: {loss: hinge, l2: 1.0e-4}
+  learning_rate: 0.005
+  env_kwargs: {discrete_buttons: true}
+  steps_per_round: 5000
+  n_timesteps: 100000
+  alpha: 1.0
+  cost_estimate: expert
+  n_eval_episodes: 20
+  return_best: false
+  learner_kwargs: {gradient_steps: 1000, batch_size: 256}
+
+DaggerGym/Platformer-v0@alpha0.4:
+  policy: LinearPolicy
+  policy_kwargs: {loss: hinge, l2: 1.0e-4}
+  learning_rate: 0.005
+  env_kwargs: {discrete_buttons: true}
+  steps_per_round: 5000
+  n_timesteps: 100000
+  alpha: 0.4
+  cost_estimate: expert
+  n_eval_episodes: 20
+  return_best: false
+  learner_kwargs: {gradient_steps: 1000, batch_size: 256}
+
+# Kart: SEARN needs Discrete actions, so the steering is 7 values in [-1, 1]; a ridge
+# classifier on the pixels (lambda 1e-3) per round, on the expert's 0/1 costs (rollout costs
+# of 7 actions at every state would cost about 150 simulated steps per step).
+DaggerGym/Kart-v0:
+  policy: LinearPolicy
+  policy_kwargs: {loss: ridge, l2: 1.0e-3}   # mean squared error + 1e-3 ||W||^2 on pixels in [0, 1]
+  round_ends: episode
+  steps_per_round: 2000       # a cap: the round ends at the lap, about 1,000 steps
+  n_timesteps: 20000          # about 20 laps
+  n_eval_episodes: 10         # laps from fixed start seeds, the same every round
+  return_best: false
+  env_kwargs: {discrete_steering: 7}
+  alpha: 0.4
+  cost_estimate: expert
+  learner: convex_ftl
+  learner_kwargs: {fit_on: round}

@@ -38,3 +38,29 @@ DaggerGym/Handwriting-v0:
   return_best: false
   alpha: 0.1
   learner_kwargs: {gradient_steps: 2000, batch_size: 256}   # fitted on each round's data
+
+# Platformer (reference Figure 8: SMILe alpha 0.1); each new policy fitted on its round's data.
+DaggerGym/Platformer-v0:
+  policy: LinearPolicy
+  policy_kwargs: {loss: hinge, l2: 1.0e-4}
+  learning_rate: 0.005
+  steps_per_round: 5000
+  n_timesteps: 100000
+  alpha: 0.1
+  n_eval_episodes: 20
+  return_best: false
+  learner_kwargs: {gradient_steps: 1000, batch_size: 256}
+
+# Kart (reference Figure 7, "SMILe alpha 0.1"): each round's ridge regression on the pixels
+# (lambda 1e-3) is fitted exactly on that round's lap alone, then mixed in.
+DaggerGym/Kart-v0:
+  policy: LinearPolicy
+  policy_kwargs: {loss: ridge, l2: 1.0e-3}   # mean squared error + 1e-3 ||W||^2 on pixels in [0, 1]
+  round_ends: episode
+  steps_per_round: 2000       # a cap: the round ends at the lap, about 1,000 steps
+  n_timesteps: 20000          # about 20 laps
+  n_eval_episodes: 10         # laps from fixed start seeds, the same every round
+  return_best: false
+  alpha: 0.1
+  learner: convex_ftl
+  learner_kwargs: {fit_on: round}

@@ -11,8 +11,15 @@ import numpy as np
 from gymnasium import spaces
 
 from dagger_gym.envs.kart.camera import Camera
+from dagger_gym.envs.kart.steering import SteeringActions
 from dagger_gym.envs.kart.task import KartRace, RaceConfig
-from dagger_gym.envs.kart.track import Track, make_track
+from dagger_gym.envs.kart.track import (
+    MIN_BEND_RADIUS,
+    ROAD_WIDTH,
+    TRACK_LENGTH,
+    Track,
+    make_track,
+)
 
 __all__ = ["IMAGE_SIZE", "KartEnv", "build_race"]
 
@@ -25,8 +32,9 @@ def build_race(
     track_seed: int = 0,
     image_size: Sequence[int] = IMAGE_SIZE,
     grayscale: bool = False,
-    track_length: float = 1000.0,
-    road_width: float = 8.0,
+    track_length: float = TRACK_LENGTH,
+    road_width: float = ROAD_WIDTH,
+    min_bend_radius: float = MIN_BEND_RADIUS,
     **rules: Any,
 ) -> KartRace:
     """The race of ``n_karts`` karts, its arguments checked (shared by the single and batched env).
@@ -38,6 +46,7 @@ def build_race(
         grayscale: One channel instead of RGB.
         track_length: The lap's length (metres).
         road_width: The road's width (metres).
+        min_bend_radius: The tightest bend's radius on the centre line (metres).
         **rules: :class:`~dagger_gym.envs.kart.task.RaceConfig`'s fields.
 
     Raises:
@@ -55,7 +64,9 @@ def build_race(
         raise ValueError(f"max_steps must be a positive integer, got {config.max_steps!r}.")
     if not config.steering_noise >= 0:
         raise ValueError(f"steering_noise must be >= 0, got {config.steering_noise!r}.")
-    track: Track = make_track(int(track_seed), float(track_length), float(road_width))
+    track: Track = make_track(
+        int(track_seed), float(track_length), float(road_width), float(min_bend_radius)
+    )
     camera = Camera(track, int(image_size[0]), int(image_size[1]), grayscale, n_karts)
     return KartRace(track, camera, config, n_karts)
 
@@ -67,18 +78,46 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
 
     The kart racing task of the DAgger paper (Ross, Gordon & Bagnell, AISTATS 2011, §5.1,
     Figure 7; Super Tux Kart there), on a track of our own: a closed, smooth road generated from
-    ``track_seed``, with bends of varying sharpness, a dashed centre line, red and white kerbs at
-    its edges and grass around. There are no walls: a kart that leaves the road falls, and is put
-    back on the centre line ``respawn_distance`` (10) metres behind the fall point, so that a
-    fall costs time. The kart drives at a fixed 5 m/s; the policy only steers, at 5 Hz, from an
-    egocentric camera image. The expert sees the true pose; a learner sees only pixels, and one
-    trained on the expert's trajectories alone drifts to where it has never seen the road.
+    ``track_seed``, 4 m wide, with bends of varying sharpness down to a 6 m radius, a dashed
+    centre line, red and white kerbs at its edges, and grass strewn with landmarks (trees, rocks,
+    sand, water, flowers: discs of 1 to 4 m) around; the asphalt's shade changes every 20 m.
+    There are no walls: a kart that leaves the road falls, and is put back on the centre line
+    ``respawn_distance`` (2) metres behind the fall point, heading along the road. The kart
+    drives at a fixed 8 m/s; the policy only steers, at 5 Hz, from an egocentric camera image.
+    The expert sees the true pose; a learner sees only pixels.
+
+    Why it shows compounding errors, as the game does (measured with a ridge regression on the
+    pixels, lambda 1e-3, one lap of about 1,000 samples per round, falls per lap on 8 to 10
+    fixed laps): the expert's laps are clean (no executed-steering noise, a start at most
+    0.25 m off the centre line and aligned with it), so supervised learning never sees a
+    recovery; the landmarks and shades make the image vary along the lap as a game's scenery
+    does, so a linear map fitted on the racing line alone leans on *where* the kart is rather
+    than on where the road edges are, and steers wrongly once it drifts off the line (heading
+    wrong, off-centre: images the expert never produced); the narrow road, the tight bends and
+    the speed make a drift a fall within a few steps. Supervised learning then falls 2 to 4
+    times a lap however many laps it gets, while DAgger, labelling the learner's own drifts,
+    reaches 0 within a few rounds. Each lever was needed: with the earlier defaults (8 m road,
+    12 m bends, 5 m/s, steering noise 0.1, 1 m start offsets, plain grass) supervised learning
+    fell 0 times a lap from the first lap; without the landmarks (4 m road, 6 m bends, 8 m/s,
+    no noise) it fell 0.6 times a lap after one lap and 0.1 after ten, because the road edges
+    are then the only features that vary; with 1 m start offsets it learned from the starts'
+    recoveries (3.6 falls a lap after one lap, 1.7 after ten). A respawn 10 m behind the fall
+    let a learner that fails a bend from the centre line fall there forever (219 falls in half
+    a lap); 2 m behind, every fall is followed by progress, so falls per lap stay finite. The
+    pure-pursuit expert still never falls (0 falls in 20 laps on tracks 0 to 3).
 
     ## Action Space
 
     ``Box(-1, 1, (1,), float32)``: the steering command, positive to the left; +-1 is full lock
     (a 6 m turn radius). Commands are clipped to [-1, 1]; Gaussian noise of standard deviation
-    ``steering_noise`` (0.1) is added to the executed steering, clipped again.
+    ``steering_noise`` (default 0) is added to the executed steering, clipped again.
+    ``discrete_steering=K`` makes it ``Discrete(K)``: action ``k`` steers ``-1 + 2 k / (K - 1)``
+    (for learners that need a finite set of actions, such as SEARN's cost-sensitive
+    classifiers); the expert's label is then the value nearest its command. The discrete task
+    is easier for a linear learner: a ridge classifier over 7 values (the argmax of one score
+    per value) steers decisively where the ridge regression hedges toward the mean steering of
+    similar images, and supervised learning on it fell 1.2 and 0 times a lap after one lap and
+    0 after two (seeds 0, 1), so compare methods on the same action space.
 
     ## Observation Space
 
@@ -96,13 +135,14 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Starting State
 
-    A random point of the track (uniform along the lap), up to 1 m off the centre line, heading
-    along the road with a small error. The episode's steering noise is drawn at the start too.
+    A random point of the track (uniform along the lap), up to ``start_offset`` (0.25) metres
+    off the centre line, heading along the road with an error of standard deviation
+    ``start_heading_noise`` (0) radians. The episode's steering noise is drawn at the start too.
 
     ## Episode End
 
     Terminated when the kart completes one lap from its starting point; truncated at
-    ``max_steps`` (2000) steps. A lap without falls takes 1,000 steps on the default 1,000 m
+    ``max_steps`` (2000) steps. A lap without falls takes 1,000 steps on the default 1,600 m
     track. At the end ``info["task_metrics"]`` is ``{"falls_per_lap": falls / laps, "weight":
     laps}``, ``laps`` being the fraction of a lap covered (1 for a completed lap, at least 0.001),
     so that the weighted mean over episodes is total falls over total laps.
@@ -115,7 +155,9 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
     - ``max_steps``, ``steering_noise``, ``respawn_distance``, ``min_turn_radius``, ``speed``,
       ``period``, ``lookahead`` (the expert's), ``start_offset``, ``start_heading_noise``: see
       :class:`~dagger_gym.envs.kart.task.RaceConfig`.
-    - ``track_length`` (1000 m) and ``road_width`` (8 m).
+    - ``track_length`` (1600 m), ``road_width`` (4 m, kerbs included) and ``min_bend_radius``
+      (6 m: the tightest bend's radius on the centre line, at least ``road_width``).
+    - ``discrete_steering``: None (continuous steering) or the number of steering values.
     - ``render_mode``: ``"rgb_array"`` (the whole track from above with the kart and what its
       camera sees, beside the enlarged camera image) or ``"human"`` (the same in a window).
 
@@ -128,7 +170,8 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
 
-    - v0: Initial version.
+    - v0: Initial version (its defaults were set before release so that supervised learning
+      shows the compounding errors of the reference's Figure 7, see the Description).
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 5}
@@ -139,9 +182,11 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
         image_size: Sequence[int] = IMAGE_SIZE,
         grayscale: bool = False,
         max_steps: int = 2000,
-        steering_noise: float = 0.1,
-        track_length: float = 1000.0,
-        road_width: float = 8.0,
+        steering_noise: float = 0.0,
+        track_length: float = TRACK_LENGTH,
+        road_width: float = ROAD_WIDTH,
+        min_bend_radius: float = MIN_BEND_RADIUS,
+        discrete_steering: int | None = None,
         render_mode: Literal["rgb_array", "human"] | None = None,
         **rules: Any,
     ) -> None:
@@ -151,13 +196,14 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"render_mode must be 'rgb_array', 'human' or None, got {render_mode!r}."
             )
         self.race = build_race(
-            1, track_seed, image_size, grayscale, track_length, road_width,
+            1, track_seed, image_size, grayscale, track_length, road_width, min_bend_radius,
             max_steps=max_steps, steering_noise=steering_noise, **rules,
         )  # fmt: skip
         self.track = self.race.track
         self.render_mode = render_mode
         camera = self.race.camera
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self.steering_actions = SteeringActions(discrete_steering)
+        self.action_space = self.steering_actions.space
         self.observation_space = spaces.Box(
             0, 255, shape=(camera.height, camera.width, camera.channels), dtype=np.uint8
         )
@@ -192,7 +238,8 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
         """Steer for one period (0.2 s).
 
         Args:
-            action: The steering command, shape (1,) (a scalar is accepted).
+            action: The steering command, shape (1,) (a scalar is accepted); with
+                ``discrete_steering``, the index of a steering value.
 
         Returns:
             Observation, reward, terminated (the lap is complete), truncated (the step limit)
@@ -200,18 +247,14 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
 
         Raises:
             RuntimeError: Before the first reset or after the episode's end.
-            ValueError: If the action is not one finite number.
+            ValueError: If the action is not one finite number (or not a valid index).
         """
         if self._done:
             raise RuntimeError(
                 "step() needs a lap in progress: call reset() first, and again after each "
                 "episode's end."
             )
-        steering = np.asarray(action, dtype=np.float64).reshape(-1)
-        if steering.shape != (1,) or not np.isfinite(steering[0]):
-            raise ValueError(
-                f"An action is one finite steering command in [-1, 1], shape (1,); got {action!r}."
-            )
+        steering = self.steering_actions.steering(action, 1)
         race = self.race
         rewards, fell, terminated, truncated = race.step(steering)
         done_lap, out_of_time = bool(terminated[0]), bool(truncated[0])
@@ -228,13 +271,17 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
         return race.observe()[0], float(rewards[0]), done_lap, out_of_time, info
 
     def expert_action(self) -> np.ndarray:
-        """The privileged expert: pure pursuit on the centre line from the true pose, shape (1,).
+        """The privileged expert: pure pursuit on the centre line from the true pose.
+
+        Returns:
+            The steering command, shape (1,); with ``discrete_steering``, the index of the
+            steering value nearest it (a scalar).
 
         Raises:
             RuntimeError: Before the first reset.
         """
         self.race.require_started()
-        return self.race.expert_actions().astype(np.float32)
+        return self.steering_actions.actions(self.race.expert_actions())[0]
 
     def get_state(self) -> dict[str, Any]:
         """A copy of everything that decides the env's future, for :meth:`set_state`."""

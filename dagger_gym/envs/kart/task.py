@@ -29,19 +29,19 @@ __all__ = ["KartRace", "RaceConfig"]
 class RaceConfig:
     """The race's rules and the kart's constants (see ``KartEnv``'s Arguments)."""
 
-    speed: float = 5.0
+    speed: float = 8.0
     """Metres per second, fixed."""
     period: float = 0.2
     """Seconds per step (5 Hz, as in the reference)."""
     min_turn_radius: float = 6.0
     """Metres, at full lock (steering +-1)."""
-    steering_noise: float = 0.1
+    steering_noise: float = 0.0
     """Standard deviation of the noise added to the executed steering."""
-    start_offset: float = 1.0
+    start_offset: float = 0.25
     """Largest lateral offset (metres) of a start."""
-    start_heading_noise: float = 0.05
+    start_heading_noise: float = 0.0
     """Standard deviation (radians) of a start's heading error."""
-    respawn_distance: float = 10.0
+    respawn_distance: float = 2.0
     """Metres behind the fall point where a fallen kart is put back on the centre line."""
     max_steps: int = 2000
     """Steps before an episode is truncated."""

@@ -6,8 +6,9 @@ harmonics make the sharper bends, and their random amplitudes make every track's
 amplitudes are shrunk until the tightest bend is wider than ``min_bend_radius`` and no two distant
 parts of the road come close, then the radius is scaled so that the lap is ``length`` metres long.
 
-The raster is a top-down picture of the track (asphalt with a dashed centre line, red and white
-kerbs at the edges, grass around), drawn once per track so that an observation is a lookup of a
+The raster is a top-down picture of the track (asphalt with a dashed centre line, its shade
+changing every ``SECTION_LENGTH`` metres, red and white kerbs at the edges, grass strewn with
+landmarks around), drawn once per track so that an observation is a lookup of a
 few hundred pixels (:mod:`dagger_gym.envs.kart.camera`); tracks are cached by their arguments.
 """
 
@@ -18,7 +19,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Track", "make_track"]
+__all__ = ["MIN_BEND_RADIUS", "ROAD_WIDTH", "TRACK_LENGTH", "Track", "make_track"]
+
+TRACK_LENGTH = 1600.0
+"""Metres per lap by default: 1,000 steps at the default 8 m/s and 5 Hz."""
+ROAD_WIDTH = 4.0
+"""Metres, kerbs included, by default: a kart on the centre line has 2 m to either edge."""
+MIN_BEND_RADIUS = 6.0
+"""Metres: the tightest bend of the default tracks, as tight as the kart can turn."""
 
 SAMPLE_SPACING = 0.5
 """Metres between centre-line samples (about; the lap is an integer number of them)."""
@@ -34,6 +42,25 @@ GRASS = np.array([62, 128, 52], dtype=np.float64)
 KERB_RED = np.array([205, 40, 35], dtype=np.float64)
 KERB_WHITE = np.array([235, 235, 235], dtype=np.float64)
 LINE = np.array([230, 225, 140], dtype=np.float64)
+SCENERY = np.array(
+    [
+        [34, 80, 30],
+        [20, 60, 25],
+        [120, 120, 118],
+        [200, 180, 120],
+        [60, 90, 170],
+        [170, 60, 140],
+        [220, 200, 60],
+    ],
+    dtype=np.float64,
+)
+"""Colours of the off-road objects: trees, bushes, rocks, sand, water, flowers, hay."""
+SCENERY_DENSITY = 1.0 / 60.0
+"""Objects per square metre of raster."""
+SECTION_LENGTH = 20.0
+"""Metres of road with one asphalt shade."""
+SECTION_SHADE = 30.0
+"""Largest change of a section's asphalt colour, per channel."""
 
 
 @dataclass(frozen=True)
@@ -146,6 +173,21 @@ def _centre_line(seed: int, length: float, half_width: float, min_bend_radius: f
     )
 
 
+def _scatter_scenery(image: np.ndarray, rng: np.random.Generator, res: float) -> None:
+    """Stamp discs of random size and colour: landmarks that vary along the lap, as a game's."""
+    height, width = image.shape[:2]
+    count = int(SCENERY_DENSITY * height * width * res * res)
+    centres = rng.uniform(0, 1, (count, 2)) * (height, width)
+    radii = rng.uniform(1.0, 4.0, count) / res
+    colours = SCENERY[rng.integers(len(SCENERY), size=count)] + rng.normal(0, 12, (count, 3))
+    for (row, col), radius, colour in zip(centres, radii, colours, strict=True):
+        r0, r1 = max(int(row - radius), 0), min(int(row + radius) + 1, height)
+        c0, c1 = max(int(col - radius), 0), min(int(col + radius) + 1, width)
+        rr, cc = np.ogrid[r0:r1, c0:c1]
+        inside = (rr - row) ** 2 + (cc - col) ** 2 <= radius * radius
+        image[r0:r1, c0:c1][inside] = colour
+
+
 def _draw(
     points: np.ndarray, tangents: np.ndarray, spacing: float, half_width: float, seed: int
 ) -> tuple[np.ndarray, np.ndarray, complex]:
@@ -159,6 +201,7 @@ def _draw(
     patches = np.kron(rng.normal(0.0, 1.0, (height // 4 + 1, width // 4 + 1)), np.ones((4, 4)))
     grain = patches[:height, :width] * 0.6 + rng.normal(0.0, 0.8, (height, width))
     image = GRASS + 14.0 * grain[..., None] * np.array([0.7, 1.0, 0.5])
+    _scatter_scenery(image, rng, res)
 
     sub = 4  # stamps per sample along the line and per pixel across it, so no pixel is skipped
     reach = half_width + 2.0
@@ -176,7 +219,9 @@ def _draw(
 
     road = lateral < half_width
     colour = np.broadcast_to(GRASS, (lateral.size, 3)).copy()
-    asphalt = ASPHALT + 9.0 * grain[rows, cols][:, None]
+    section = np.floor(along / SECTION_LENGTH).astype(np.intp)
+    shades = rng.uniform(-1.0, 1.0, (section.max() + 1, 3)) * SECTION_SHADE
+    asphalt = ASPHALT + shades[section] + 9.0 * grain[rows, cols][:, None]
     colour[road] = asphalt[road]
     kerb = road & (lateral >= half_width - KERB_WIDTH)
     red = (np.floor(along / 2.0) % 2 == 0)[:, None]
@@ -196,7 +241,10 @@ def _draw(
 
 @functools.lru_cache(maxsize=8)
 def make_track(
-    seed: int = 0, length: float = 1000.0, width: float = 8.0, min_bend_radius: float = 12.0
+    seed: int = 0,
+    length: float = TRACK_LENGTH,
+    width: float = ROAD_WIDTH,
+    min_bend_radius: float = MIN_BEND_RADIUS,
 ) -> Track:
     """The track of ``seed`` (cached: envs built alike share one read-only copy).
 

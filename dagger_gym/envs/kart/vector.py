@@ -57,9 +57,11 @@ class KartVectorEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self.render_mode = render_mode
         self.env_kwargs = dict(kwargs)
         single = KartEnv(**kwargs)  # checks the arguments and gives the spaces
-        self.race = build_race(self.num_envs, **kwargs)
+        rules = {key: value for key, value in kwargs.items() if key != "discrete_steering"}
+        self.race = build_race(self.num_envs, **rules)
         self.track = self.race.track
         self.single_observation_space = single.observation_space
+        self.steering_actions = single.steering_actions
         self.single_action_space = single.action_space
         self.observation_space = batch_space(single.observation_space, self.num_envs)
         self.action_space = batch_space(single.action_space, self.num_envs)
@@ -119,7 +121,7 @@ class KartVectorEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
             ``final_observations`` (theirs, before the reset).
         """
         self.race.require_started()
-        steering = np.asarray(actions, dtype=np.float64).reshape(self.num_envs)
+        steering = self.steering_actions.steering(actions, self.num_envs)
         rewards, fell, terminated, truncated = self.race.step(steering)
         self.returns += rewards
         observations = self.race.observe()
@@ -166,10 +168,10 @@ class KartVectorEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         return self.race.progress / self.track.n_samples
 
     def expert_actions(self) -> np.ndarray:
-        """The expert's steering for every kart, shape (N, 1), computed once per step."""
+        """The expert's actions, shape (N, 1) (or (N,) with ``discrete_steering``), once a step."""
         self.race.require_started()
         if self._expert is None:
-            self._expert = self.race.expert_actions().astype(np.float32)[:, None]
+            self._expert = self.steering_actions.actions(self.race.expert_actions())
         return self._expert
 
     def get_state(self, kart: int) -> dict[str, Any]:

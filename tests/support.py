@@ -79,6 +79,14 @@ class DotImageEnv(gym.Env):
         return self._side
 
 
+def assert_same(first, second):
+    """Two replayed trajectories of (observation, rest...) tuples are identical."""
+    assert len(first) == len(second)
+    for a, b in zip(first, second, strict=True):
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1:] == b[1:]
+
+
 def run_cli(*args: str, timeout: int = 300) -> subprocess.CompletedProcess[str]:
     """Run the installed ``dagger-gym`` console script outside the source tree, as a user does."""
     command = Path(sys.executable).with_name("dagger-gym")

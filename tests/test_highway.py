@@ -16,6 +16,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gymnasium_check_env
 from highway_env.envs.common.observation import KinematicObservation
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from support import assert_same
 
 import dagger_gym.envs  # noqa: F401  (the other families)
 from dagger_gym.envs.cloning import SupportsStateCloning
@@ -37,13 +38,6 @@ def rollout(env, actions, seed=None, expert_calls=False):
         if terminated or truncated:
             break
     return out
-
-
-def assert_same(first, second):
-    assert len(first) == len(second)
-    for a, b in zip(first, second, strict=True):
-        np.testing.assert_array_equal(a[0], b[0])
-        assert a[1:] == b[1:]
 
 
 def drive(env, policy, seed):

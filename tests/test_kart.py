@@ -10,6 +10,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gymnasium_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 from stable_baselines3.common.vec_env import DummyVecEnv
+from support import assert_same
 
 from dagger_gym.envs.kart import KartEnv, make_track, registration
 from dagger_gym.envs.kart.vector import KartVecEnv, KartVectorEnv
@@ -27,13 +28,6 @@ def run(env, actions):
         if terminated or truncated:
             break
     return out
-
-
-def assert_same(first, second):
-    assert len(first) == len(second)
-    for a, b in zip(first, second, strict=True):
-        np.testing.assert_array_equal(a[0], b[0])
-        assert a[1:] == b[1:]
 
 
 def random_actions(n, seed=0):

@@ -37,6 +37,7 @@ __all__ = [
     "SupportsStateCloning",
     "check_cloneable",
     "get_env_state",
+    "restore_generator_state",
     "set_env_state",
 ]
 
@@ -179,6 +180,21 @@ def _restore_rng(
         unwrapped.np_random = generator
     # In place, so that anything holding the env's generator sees the restored stream.
     generator.bit_generator.state = copy.deepcopy(state)
+
+
+def restore_generator_state(generator: np.random.Generator, state: Any) -> None:
+    """Put a saved ``bit_generator.state`` back into ``generator`` (in place), for ``set_state``.
+
+    Raises:
+        ValueError: If the state is not one of this generator's kind, saying how to restore.
+    """
+    try:
+        generator.bit_generator.state = copy.deepcopy(state)
+    except (TypeError, ValueError, KeyError) as error:
+        raise ValueError(
+            f"The state's random generator does not fit this env's ({error}); restore states "
+            "only into an env built the same way."
+        ) from error
 
 
 def get_env_state(env: gym.Env[Any, Any]) -> EnvSnapshot:

@@ -12,6 +12,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from dagger_gym.envs.cloning import restore_generator_state
 from dagger_gym.envs.handwriting.corpus.ocr import (
     N_FOLDS,
     N_LETTERS,
@@ -355,13 +356,7 @@ class HandwritingEnv(gym.Env[np.ndarray, np.int64]):
                 "This state does not fit this env: restore states only into an env built with "
                 "the same data and folds as the one that produced them."
             )
-        try:
-            self.np_random.bit_generator.state = copy.deepcopy(state["rng_state"])
-        except (TypeError, ValueError, KeyError) as error:
-            raise ValueError(
-                f"The state's random generator does not fit this env's ({error}); restore "
-                "states only into an env built the same way."
-            ) from error
+        restore_generator_state(self.np_random, state["rng_state"])
         self._cursor = int(state["cursor"])
         if word is None:
             self._word, self._position, self._predictions = None, 0, []

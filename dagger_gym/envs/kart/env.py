@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from dagger_gym.envs.cloning import restore_generator_state
 from dagger_gym.envs.kart.camera import Camera
 from dagger_gym.envs.kart.steering import SteeringActions
 from dagger_gym.envs.kart.task import KartRace, RaceConfig
@@ -300,13 +301,7 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
         if not isinstance(state, dict) or set(state) != {"kart", "done", "rng_state"}:
             raise ValueError("set_state() takes a dict returned by KartEnv.get_state().")
         self.race.set_kart(0, state["kart"])
-        try:
-            self.np_random.bit_generator.state = copy.deepcopy(state["rng_state"])
-        except (TypeError, ValueError, KeyError) as error:
-            raise ValueError(
-                f"The state's random generator does not fit this env's ({error}); restore "
-                "states only into an env built the same way."
-            ) from error
+        restore_generator_state(self.np_random, state["rng_state"])
         self._done = bool(state["done"])
 
     def render(self) -> np.ndarray | None:

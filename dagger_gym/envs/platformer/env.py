@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from dagger_gym.envs.cloning import restore_generator_state
 from dagger_gym.envs.platformer.features import (
     N_ACTIONS_KEPT,
     N_FRAMES,
@@ -329,12 +330,7 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
                 "set_state() takes a dict returned by PlatformerEnv.get_state() of an env built "
                 "with the same difficulty, stage_length, grid_size and max_steps."
             )
-        try:
-            self.np_random.bit_generator.state = copy.deepcopy(state["rng"])
-        except (TypeError, ValueError, KeyError) as error:
-            raise ValueError(
-                f"The state's random generator does not fit this env ({error})."
-            ) from error
+        restore_generator_state(self.np_random, state["rng"])
         if state["stage_seed"] is not None:
             self._load_stage(int(state["stage_seed"]))
         self._physics = state["physics"]

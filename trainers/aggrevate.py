@@ -85,7 +85,7 @@ class AggreVaTe(ClonedRollouts, DAgger):
         return 1 if self.exploration == "uniform" else super()._rollout_copies()
 
     def _record(self, obs: Any, labels: np.ndarray, keep: np.ndarray) -> None:
-        mask = (self._rng.random(len(labels)) < self.sample_probability) & keep
+        mask = (self._uniform(len(labels)) < self.sample_probability) & keep
         if not mask.any():
             return
         states = np.flatnonzero(mask)
@@ -93,7 +93,7 @@ class AggreVaTe(ClonedRollouts, DAgger):
             costs = self._rollout_costs(states, self._follow_expert)
         else:
             n_actions = int(self.action_space.n)  # type: ignore[attr-defined]
-            explored = self._rng.integers(n_actions, size=len(states))
+            explored = self.collector.draws.integers(n_actions, states)  # type: ignore[union-attr]
             observed = self._rollout_costs(states, self._follow_expert, explored)[:, 0]
             costs = np.full((len(states), n_actions), np.nan, dtype=np.float32)
             costs[np.arange(len(states)), explored] = observed

@@ -58,6 +58,7 @@ from dagger_gym.trainers.arguments import (
 )
 from dagger_gym.trainers.checkpoint import Checkpoints, check_checkpoint_dir, write_checkpoint
 from dagger_gym.trainers.collection import CollectedStep, RoundCollector, select_rows
+from dagger_gym.trainers.draws import collection_seed
 from dagger_gym.trainers.evaluation import RoundEvaluator
 from dagger_gym.trainers.hedge_mixture import use_fixed_mixture
 from dagger_gym.trainers.hooks import RoundHooks
@@ -236,6 +237,8 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
             self.dataset = self._make_dataset()
         if getattr(self, "_rng", None) is None:  # a loaded model keeps its saved generator
             self._rng = np.random.default_rng(self.seed)
+        if getattr(self, "_collection_seed", None) is None:  # and its collection streams
+            self._collection_seed = collection_seed(self.seed)
         self._evaluator: RoundEvaluator | None = None
 
     def _attach_learner(self) -> torch.nn.Module:
@@ -375,6 +378,7 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
             return bool(callback.on_step())
 
         callback.on_rollout_start()
+        self.collector.begin_round(self._collection_seed, self._round)
         steps = min(self.steps_per_round, total_timesteps - self.num_timesteps)
         progress = None
         if type(self)._round_progress is not ImitationAlgorithm._round_progress:

@@ -7,6 +7,12 @@ resets: :class:`~dagger_gym.trainers.labels.ExpertLabeller`), and advance the ep
 step counters that the dataset stores with each sample. A trainer that must cut an episode
 (forward training) calls :meth:`RoundCollector.end_episode`; nothing else in the collector is
 a trainer's to change. A collector on other machines (Ray) keeps the same interface.
+
+Two rules make a round independent of how its envs are spread over processes, so that a Ray
+run (:mod:`dagger_gym.distributed`) equals a local one: the random draws of env j come from its
+own stream (:class:`~dagger_gym.trainers.draws.EnvDraws`), and its episodes are numbered
+``first_episode + k * total_envs + j`` (its k-th episode since the collector started), not in
+the order episodes happen to end across envs.
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from stable_baselines3.common.vec_env import (
 )
 
 from dagger_gym.experts import Expert
+from dagger_gym.trainers.draws import EnvDraws
 from dagger_gym.trainers.labels import ExpertLabeller
 
 __all__ = ["Act", "CollectedStep", "Record", "RoundCollector", "select_rows"]
@@ -61,14 +68,33 @@ class RoundCollector:
         env: The training VecEnv.
         expert: The expert (checked against the env's action space by the trainer).
         first_episode: The id of the first episode (a resumed run continues its numbering).
+        env_indices: The indices of ``env``'s envs in the whole training VecEnv (default
+            ``0 .. num_envs - 1``; a Ray worker holds a slice of it).
+        total_envs: Envs of the whole training VecEnv (default ``env.num_envs``).
     """
 
-    def __init__(self, env: VecEnv, expert: Expert, first_episode: int = 0) -> None:
+    def __init__(
+        self,
+        env: VecEnv,
+        expert: Expert,
+        first_episode: int = 0,
+        env_indices: np.ndarray | None = None,
+        total_envs: int | None = None,
+    ) -> None:
         self.env = env
         self.labeller = ExpertLabeller(env, expert)
         self.n_envs = env.num_envs
-        self.next_episode = int(first_episode)
-        """The id the next episode to start gets."""
+        self.env_indices = (
+            np.arange(self.n_envs, dtype=np.int64)
+            if env_indices is None
+            else np.asarray(env_indices, dtype=np.int64)
+        )
+        self.total_envs = self.n_envs if total_envs is None else int(total_envs)
+        self.first_episode = int(first_episode)
+        self.episode_counts = np.full(self.n_envs, -1, dtype=np.int64)
+        """Episodes each env has started since this collector started, minus one."""
+        self.draws: EnvDraws = EnvDraws(0, 0, self.env_indices)
+        """This round's random streams, one per env (:meth:`begin_round`)."""
         self.observations: Any = None
         """The observations the envs are at (the next step's input)."""
         self.labels: np.ndarray | None = None
@@ -85,14 +111,36 @@ class RoundCollector:
         """Whether :meth:`start` has labelled the envs' current observations."""
         return self.labels is not None
 
-    def start(self, observations: Any) -> None:
-        """Label the first observations of freshly reset envs and start their episodes."""
+    @property
+    def next_episode(self) -> int:
+        """An id above every id given so far (where a resumed run starts numbering)."""
+        return self.first_episode + (int(self.episode_counts.max()) + 1) * self.total_envs
+
+    def start(self, observations: Any, episode_counts: np.ndarray | None = None) -> None:
+        """Label the first observations of freshly reset envs and start their episodes.
+
+        Args:
+            observations: The envs' observations after reset.
+            episode_counts: Episodes each env had already started, minus one (a restarted
+                Ray worker continues its envs' numbering); default: none.
+        """
         self.observations = observations
         self.labels = self.labeller.after_reset(observations)
-        self.episode_ids = self.next_episode + np.arange(self.n_envs, dtype=np.int64)
-        self.next_episode += self.n_envs
+        previous = (
+            np.full(self.n_envs, -1, dtype=np.int64)
+            if episode_counts is None
+            else np.asarray(episode_counts, dtype=np.int64)
+        )
+        self.episode_counts = previous.copy()
+        self.episode_ids = np.zeros(self.n_envs, dtype=np.int64)
         self.episode_steps = np.zeros(self.n_envs, dtype=np.int64)
+        for index in range(self.n_envs):
+            self._new_episode(index)
         self.episode_starts = np.ones(self.n_envs, dtype=bool)
+
+    def begin_round(self, seed: int, round_number: int) -> None:
+        """Draw this round's random streams (one per env: :class:`EnvDraws`)."""
+        self.draws = EnvDraws(seed, round_number, self.env_indices)
 
     def collect(
         self,
@@ -168,8 +216,12 @@ class RoundCollector:
             self._new_episode(int(index))
 
     def _new_episode(self, index: int) -> None:
-        self.episode_ids[index] = self.next_episode
-        self.next_episode += 1
+        self.episode_counts[index] += 1
+        self.episode_ids[index] = (
+            self.first_episode
+            + self.episode_counts[index] * self.total_envs
+            + self.env_indices[index]
+        )
         self.episode_steps[index] = 0
 
     def end_episode(self, index: int) -> None:

@@ -61,7 +61,7 @@ class DAgger(ImitationAlgorithm):
 
     def _behaviour_actions(self, obs: Any, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         beta = self.beta
-        use_expert = self._rng.random(len(labels)) < beta
+        use_expert = self._uniform(len(labels)) < beta
         if use_expert.all():
             return labels, use_expert
         return self._mix(labels, self._learner_actions(obs), use_expert), use_expert

@@ -40,6 +40,8 @@ class RoundHooks:
     action_space: gym.Space[Any]
     deterministic_collection: bool
     _round: int
+    _rollout_stream: np.random.Generator | None = None
+    """While a rollout runs from env j's state: env j's stream (its continuation draws)."""
 
     @classmethod
     def wrap_training_env(cls, env: gym.Env[Any, Any], expert: Expert) -> gym.Env[Any, Any]:
@@ -130,6 +132,21 @@ class RoundHooks:
         """
         actions = self._learner_actions(obs)
         return actions, np.zeros(len(labels), dtype=bool)
+
+    def _uniform(self, n: int) -> np.ndarray:
+        """One uniform draw per row acted on, from the stream of the env the row belongs to.
+
+        At a collection step the rows are the collector's envs; inside a rollout from env j's
+        state (SEARN's continuation), the rollout copies, which all draw from env j's stream
+        (:class:`~dagger_gym.trainers.draws.EnvDraws`).
+        """
+        if self._rollout_stream is not None:
+            return self._rollout_stream.random(n)
+        assert self.collector is not None
+        draws = self.collector.draws
+        if n != len(draws):
+            raise ValueError(f"{n} rows to draw for, but the collector has {len(draws)} envs.")
+        return draws.uniform()
 
     def _learner_actions(self, obs: Any) -> np.ndarray:
         actions, _ = self.policy.predict(obs, deterministic=self.deterministic_collection)

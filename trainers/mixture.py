@@ -100,7 +100,7 @@ class MixtureTrainer(ImitationAlgorithm):
     def _behaviour_actions(self, obs: Any, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The mixture with the expert: one draw per env and per step (pi^(n-1) of §4.1)."""
         mixture: MixturePolicy = self.policy  # type: ignore[assignment]
-        indices = mixture.draw_components(len(labels), rng=self._rng)
+        indices = mixture.components_for(self._uniform(len(labels)))
         from_expert = indices < 0
         if from_expert.all():
             return labels, from_expert

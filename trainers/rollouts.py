@@ -110,6 +110,7 @@ class ClonedRollouts:
     rollout_horizon: int | None
     tie_break: float
     _cost_to_go: CostToGo | None = None
+    _rollout_stream: np.random.Generator | None = None
 
     def _check_discrete(self) -> None:
         space = self.action_space  # type: ignore[attr-defined]
@@ -148,14 +149,18 @@ class ClonedRollouts:
         """
         states = self.env.env_method("get_state", indices=[int(i) for i in env_indices])  # type: ignore[attr-defined]
         estimator = self._rollouts()
+        actions = [None] * len(states) if first_actions is None else [[a] for a in first_actions]
+        rows = []
+        for index, state, first in zip(env_indices, states, actions, strict=True):
+            # The continuation draws from the stream of the env whose state is rolled out.
+            self._rollout_stream = self.collector.draws.stream(int(index))  # type: ignore[attr-defined]
+            try:
+                rows.append(estimator.estimate(state, continuation, first))
+            finally:
+                self._rollout_stream = None
+        costs = np.stack(rows)
         if first_actions is not None:
-            return np.stack(
-                [
-                    estimator.estimate(s, continuation, [a])
-                    for s, a in zip(states, first_actions, strict=True)
-                ]
-            )
-        costs = np.stack([estimator.estimate(state, continuation) for state in states])
+            return costs
         if self.tie_break:
             # Where actions tie (a strong expert recovers from any one action), the expert's
             # own choice is as good as any: prefer it, by a margin far below any real gap.

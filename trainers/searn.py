@@ -97,7 +97,7 @@ class SEARN(ClonedRollouts, MixtureTrainer):
             mask = keep
             costs = 1.0 - np.eye(n_actions, dtype=np.float32)[labels[mask]]
         else:
-            mask = (self._rng.random(len(labels)) < self.rollout_fraction) & keep
+            mask = (self._uniform(len(labels)) < self.rollout_fraction) & keep
             if not mask.any():
                 return
             costs = self._rollout_costs(np.flatnonzero(mask), self._continuation)

@@ -276,6 +276,23 @@ class MixturePolicy(BasePolicy):
         p = np.concatenate([[expert], learned])
         return rng.choice(p.size, size=n, p=p / p.sum()).astype(np.int64) - 1
 
+    def components_for(self, uniforms: np.ndarray) -> np.ndarray:
+        """The component indices (-1: the expert) that uniform draws in [0, 1) select.
+
+        The inverse-CDF form of :meth:`draw_components`, for callers that draw one number per
+        env from that env's own stream (:class:`~dagger_gym.trainers.draws.EnvDraws`).
+        """
+        expert, learned = self.component_probabilities()
+        if expert < 1.0 and not self.n_components:
+            raise RuntimeError(
+                f"The mixture has no learned component but expert_weight={expert} < 1: set "
+                "expert_weight=1 or add a component first."
+            )
+        p = np.concatenate([[expert], learned])
+        edges = np.cumsum(p / p.sum())
+        picked = np.searchsorted(edges, np.asarray(uniforms), side="right")
+        return np.minimum(picked, p.size - 1).astype(np.int64) - 1
+
     # ------------------------------------------------------------------ prediction
     def predict(
         self,

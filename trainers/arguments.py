@@ -17,6 +17,7 @@ from dagger_gym.naming import did_you_mean
 
 __all__ = [
     "RENAMED",
+    "check_collector",
     "check_eval_episodes",
     "check_n_envs",
     "check_round_ends",
@@ -92,6 +93,66 @@ def check_n_envs(n_envs: Any, env: Any) -> int:
             "(e.g. 'CartPole-v1'), or build the VecEnv yourself (make_vec_env(..., n_envs=...))."
         )
     return int(n_envs)
+
+
+COLLECTORS = ("local", "ray")
+
+
+def check_collector(
+    trainer: type,
+    collector: Any,
+    n_envs: int,
+    num_workers: Any,
+    envs_per_worker: Any,
+    round_ends: str,
+) -> tuple[int, int]:
+    """The collector's name, and for Ray the workers and envs per worker (their product: envs).
+
+    ``envs_per_worker`` defaults to ``n_envs / num_workers`` (``n_envs`` must divide), so that
+    ``n_envs`` keeps meaning the run's envs and a Ray run equals a local run with as many.
+
+    Raises:
+        ValueError: For an unknown collector, a layout that does not divide, or a trainer whose
+            rounds end as they go (they need the whole VecEnv in one process).
+    """
+    if collector not in COLLECTORS:
+        raise ValueError(
+            f"collector must be one of {COLLECTORS}, got {collector!r}."
+            f"{did_you_mean(str(collector), COLLECTORS)}"
+        )
+    if collector == "local":
+        return 1, n_envs
+    for name, value in (("num_workers", num_workers), ("envs_per_worker", envs_per_worker)):
+        if value is not None and (
+            isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1
+        ):
+            raise ValueError(f"{name} must be a positive integer, got {value!r}.")
+    if envs_per_worker is None:
+        if n_envs % num_workers:
+            raise ValueError(
+                f"n_envs={n_envs} envs cannot be shared evenly by num_workers={num_workers}: "
+                "pass a multiple of num_workers, or envs_per_worker."
+            )
+        envs_per_worker = max(n_envs // num_workers, 1)
+    elif n_envs not in (1, num_workers * envs_per_worker):
+        raise ValueError(
+            f"n_envs={n_envs} disagrees with num_workers={num_workers} x "
+            f"envs_per_worker={envs_per_worker}: leave one of them out."
+        )
+    from dagger_gym.trainers.base import ImitationAlgorithm
+
+    own_rounds = (
+        trainer._round_progress is not ImitationAlgorithm._round_progress
+        or trainer._after_step is not ImitationAlgorithm._after_step
+    )
+    if own_rounds or round_ends != "steps":
+        raise ValueError(
+            f'{trainer.__name__} cannot collect with collector="ray": its rounds or episodes '
+            "end as collection goes (forward training cuts episodes, HG-DAgger counts "
+            'takeovers, round_ends="episode" counts episodes over all envs), which needs every '
+            'env in one process. Use collector="local" (the default).'
+        )
+    return int(num_workers), int(envs_per_worker)
 
 
 def check_eval_episodes(n_eval_episodes: Any, eval_source: Any) -> None:

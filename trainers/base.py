@@ -49,6 +49,7 @@ from dagger_gym.learners import OnlineLearner, make_learner
 from dagger_gym.learners.hedge import Hedge
 from dagger_gym.policies import LinearPolicy, is_composite
 from dagger_gym.trainers.arguments import (
+    check_collector,
     check_eval_episodes,
     check_n_envs,
     check_round_ends,
@@ -125,6 +126,18 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
         policy_kwargs: Keyword arguments of the policy.
         tensorboard_log: TensorBoard log folder.
         verbose: 0 silent, 1 round summaries.
+        collector: ``"local"`` (the training VecEnv, in this process or SB3's subprocesses)
+            or ``"ray"``: each round is collected by ``num_workers`` Ray actors holding
+            ``envs_per_worker`` envs each and the expert (:mod:`dagger_gym.distributed`; the
+            ``[ray]`` extra). With a seed, a Ray run's dataset equals a local run's with as
+            many envs. The envs are built from the training env's spec (pass an id); the
+            driver keeps one env for the spaces, and evaluates in this process.
+        num_workers: Ray actors (``collector="ray"``).
+        envs_per_worker: Envs per actor (default ``n_envs / num_workers``).
+        ray_address: The Ray cluster to attach to (``"auto"``: the one ``ray start`` runs;
+            None: Ray already initialised here, or a new local one).
+        collector_kwargs: More arguments of :class:`~dagger_gym.distributed.RayCollector`
+            (``max_restarts``, ``timeout``, ``num_cpus``).
         seed: Seed of everything: policy initialisation, mixing draws, minibatches, envs.
         device: Torch device.
         _init_setup_model: Build the policy now (SB3's convention; ``load`` passes False).
@@ -160,6 +173,11 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
         policy_kwargs: dict[str, Any] | None = None,
         tensorboard_log: str | None = None,
         verbose: int = 0,
+        collector: str = "local",
+        num_workers: int = 2,
+        envs_per_worker: int | None = None,
+        ray_address: str | None = None,
+        collector_kwargs: dict[str, Any] | None = None,
         seed: int | None = None,
         device: torch.device | str = "auto",
         _init_setup_model: bool = True,
@@ -173,9 +191,16 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
         self.n_envs = check_n_envs(n_envs, env)
         self.checkpoint_dir = check_checkpoint_dir(checkpoint_dir)
         check_eval_episodes(n_eval_episodes, eval_env if eval_env is not None else env)
+        self.num_workers, self.envs_per_worker = check_collector(
+            type(self), collector, self.n_envs, num_workers, envs_per_worker, round_ends
+        )
+        self.collector_type = collector
+        self.ray_address = ray_address
+        self.collector_kwargs = dict(collector_kwargs or {})
+        driver_envs = 1 if collector == "ray" else n_envs  # the workers hold the real ones
         self.expert = expert
         if _init_setup_model:
-            env, resolved = prepare_training_env(env, expert, self.wrap_training_env, n_envs)
+            env, resolved = prepare_training_env(env, expert, self.wrap_training_env, driver_envs)
             self.expert = resolved if resolved is not None else expert
         super().__init__(
             policy=policy,
@@ -305,7 +330,7 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
         if self.collector is None or sb3_resets or not self.collector.started:
             if not sb3_resets:
                 self._last_obs = self.env.reset()  # type: ignore[union-attr, assignment]
-            self.collector = RoundCollector(self.env, expert, self._next_episode)  # type: ignore[arg-type]
+            self.collector = self._make_collector(expert)
             self.collector.start(self._last_obs)
         self._before_learn(total_timesteps)
         callback.on_training_start(locals(), globals())
@@ -316,6 +341,25 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
         if self.return_best and self._best_state is not None:
             self._restore_policy(self._best_state)
         return self
+
+    def _make_collector(self, expert: Expert) -> Any:
+        """The round collector: local (:class:`RoundCollector`) or on Ray."""
+        if getattr(self.collector, "close", None) is not None:
+            self.collector.close()  # type: ignore[union-attr]  # a new learn(): new workers
+        if self.collector_type == "local":
+            return RoundCollector(self.env, expert, self._next_episode)  # type: ignore[arg-type]
+        from dagger_gym.distributed import RayCollector
+
+        return RayCollector(
+            self,
+            expert,
+            self._next_episode,
+            num_workers=self.num_workers,
+            envs_per_worker=self.envs_per_worker,
+            address=self.ray_address,
+            seed=self.seed,
+            **self.collector_kwargs,
+        )
 
     def _run_round(self, callback: BaseCallback, total_timesteps: int, log_interval: int) -> bool:
         assert self.dataset is not None and self.collector is not None

@@ -179,8 +179,11 @@ class RoundCollector:
         while measure(taken) < n_steps:
             if taken and budget_left is not None and budget_left() <= 0:
                 break
-            counted = self.n_envs if progress is not None else min(self.n_envs, n_steps - taken)
-            keep = np.arange(self.n_envs) < counted
+            # The round's arithmetic is over all envs (a Ray worker holds a slice of them):
+            # the last, partial step keeps the first envs of the whole VecEnv.
+            total = self.total_envs
+            counted = total if progress is not None else min(total, n_steps - taken)
+            keep = self.env_indices < counted
             taken += counted
             if not self._step(act, record, keep, on_step, after_step):
                 return False

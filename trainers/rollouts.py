@@ -15,12 +15,12 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from dagger_gym.data import AggregatedDataset
 from dagger_gym.experts import Expert
 from dagger_gym.learners import cost_sensitive_losses
+from dagger_gym.trainers.training_env import copy_factory
 from dagger_gym.wrappers import CloneState, QueryExpert, expert_action_from
 
 __all__ = ["ClonedRollouts", "Continuation", "CostToGo"]
@@ -207,17 +207,7 @@ class ClonedRollouts:
 
     def _rollouts(self) -> CostToGo:
         if self._cost_to_go is None:
-            spec = self.env.get_attr("spec", [0])[0]  # type: ignore[attr-defined]
-            if spec is None:
-                raise ValueError(
-                    "Rollouts need copies of the training env, and it has no spec: build it "
-                    "with gymnasium.make (or use SEARN's cost_estimate='expert')."
-                )
             expert = self._resolve_expert()  # type: ignore[attr-defined]
-
-            def make_env() -> gym.Env[Any, Any]:
-                base = gym.make(spec.id, max_episode_steps=spec.max_episode_steps, **spec.kwargs)
-                return self.wrap_training_env(Monitor(base), expert)
-
+            make_env = copy_factory(self.env, self.wrap_training_env, expert, "Rollouts")  # type: ignore[attr-defined]
             self._cost_to_go = CostToGo(make_env, self._rollout_copies(), self.rollout_horizon)
         return self._cost_to_go

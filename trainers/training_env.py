@@ -20,7 +20,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 from dagger_gym.experts import Expert, as_expert, check_action_space, expert_for
 from dagger_gym.wrappers import QueryExpert
 
-__all__ = ["EnvWrapper", "prepare_training_env", "resolve_expert"]
+__all__ = ["EnvWrapper", "copy_factory", "prepare_training_env", "resolve_expert"]
 
 EnvWrapper = Callable[[gym.Env[Any, Any], Expert], gym.Env[Any, Any]]
 """A trainer's ``wrap_training_env``: wraps one env with the expert that labels it."""
@@ -112,3 +112,35 @@ def prepare_training_env(
         return DummyVecEnv([lambda: env if is_wrapped(env, Monitor) else Monitor(env)]), resolved
     monitored = env if is_wrapped(env, Monitor) else Monitor(env)
     return DummyVecEnv([lambda: wrap(monitored, resolved)]), resolved
+
+
+def copy_factory(
+    venv: VecEnv, wrap: EnvWrapper, expert: Expert, purpose: str
+) -> Callable[[], gym.Env[Any, Any]]:
+    """A function that builds one more env like the training VecEnv's, from its spec.
+
+    The copy is ``gymnasium.make`` of the spec (same id, arguments and step limit), in
+    ``Monitor`` and the trainer's wrappers, so that a training env's snapshot restores into it
+    (rollouts) and a Ray worker's envs are the driver's (:mod:`dagger_gym.distributed`).
+
+    Args:
+        venv: The training VecEnv.
+        wrap: The trainer's ``wrap_training_env``.
+        expert: The expert that labels the copy.
+        purpose: What the copies are for, for the error message.
+
+    Raises:
+        ValueError: If the training env has no spec (it was not built by ``gymnasium.make``).
+    """
+    spec = venv.get_attr("spec", [0])[0]
+    if spec is None:
+        raise ValueError(
+            f"{purpose} need copies of the training env, and it has no spec: build it with "
+            "gymnasium.make (or pass the env id)."
+        )
+
+    def make_env() -> gym.Env[Any, Any]:
+        base = gym.make(spec.id, max_episode_steps=spec.max_episode_steps, **spec.kwargs)
+        return wrap(Monitor(base), expert)
+
+    return make_env

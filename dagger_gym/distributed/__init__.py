@@ -1,0 +1,15 @@
+"""Collection and expert labelling on Ray (DESIGN §7): past one machine, with faults survived.
+
+``DAgger(..., collector="ray", num_workers=4)`` collects each round in Ray actors
+(:class:`~dagger_gym.distributed.worker.CollectionWorker`), each holding its share of the
+training envs and the expert; :class:`~dagger_gym.distributed.collector.RayCollector` drives
+them with the local :class:`~dagger_gym.trainers.collection.RoundCollector`'s interface. Ray is
+the ``[ray]`` extra: ``pip install "dagger-gym[ray]"``.
+"""
+
+from __future__ import annotations
+
+from dagger_gym.distributed.collector import CollectionFailed, RayCollector, import_ray
+from dagger_gym.distributed.worker import CollectionWorker, Shard
+
+__all__ = ["CollectionFailed", "CollectionWorker", "RayCollector", "Shard", "import_ray"]

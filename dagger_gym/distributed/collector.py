@@ -1,0 +1,319 @@
+"""The driver's side of Ray collection: workers, the round's broadcast, shards, faults.
+
+:class:`RayCollector` has the interface of the local
+:class:`~dagger_gym.trainers.collection.RoundCollector` that the trainer base drives
+(``start``, ``collect``, ``started``, ``next_episode``, the counters). A round:
+
+1. the trainer's state for the round (its policy and weights, the round number, beta's
+   schedule: :func:`~dagger_gym.distributed.worker.trainer_state`) is put in Ray's object store
+   once (``ray.put``) and every worker receives the same reference;
+2. each worker collects its share (:meth:`CollectionWorker.collect`) and returns a shard;
+3. the driver interleaves the shards by (step, env), the order a local VecEnv of all the envs
+   records, and appends them to D in one call: a seeded Ray run's dataset equals a local run's
+   with the same number of envs.
+
+Faults. A worker whose process or node dies is replaced by a new actor (its envs rebuilt and
+reset, their episode numbering continued) and its shard collected again; nothing of a round
+reaches D before every shard has arrived, so a retried shard can be neither lost nor counted
+twice. After ``max_restarts`` replacements within one round the round fails with
+:class:`CollectionFailed`, D and the last checkpoint as they were. A worker that raises (a bug,
+an expert's error) is not retried: its traceback is raised in the driver.
+
+A replaced worker's envs start new episodes from fresh resets (seeded from the env seed, the
+env and how many times it was replaced), so from that round on the run is still exact in its
+counts but no longer draw-for-draw the local run.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecTransposeImage
+
+from dagger_gym.distributed.worker import CollectionWorker, Shard, trainer_state
+from dagger_gym.experts import Expert
+from dagger_gym.trainers.collection import CollectedStep
+from dagger_gym.trainers.training_env import copy_factory
+
+__all__ = ["CollectionFailed", "RayCollector", "import_ray"]
+
+_RESEED = 1_000_003
+"""Env seeds of a replaced worker: ``seed + j + replacements * _RESEED``."""
+
+
+class CollectionFailed(RuntimeError):
+    """A round could not be collected: a worker kept dying, or raised."""
+
+
+def import_ray() -> Any:
+    """Import Ray, or say which extra installs it."""
+    try:
+        import ray
+    except ImportError as error:  # pragma: no cover - the [test] extra installs Ray
+        raise ImportError(
+            'collector="ray" needs Ray: pip install "dagger-gym[ray]" (or pip install "ray>=2.9").'
+        ) from error
+    return ray
+
+
+class RayCollector:
+    """Collects rounds in Ray actors, each holding ``envs_per_worker`` of the training envs.
+
+    Args:
+        trainer: The trainer (its class, state and dataset; its ``env`` gives the task).
+        expert: The expert, sent to every worker once.
+        first_episode: The id of the first episode.
+        num_workers: Ray actors.
+        envs_per_worker: Envs in each actor (the run has ``num_workers * envs_per_worker``).
+        address: A Ray cluster to attach to (``"auto"``: the one ``ray start`` runs on this
+            machine; ``"ray://host:10001"``: a remote one). None: the Ray already initialised
+            in this process, or a new local one.
+        max_restarts: Worker replacements allowed within one round before it fails.
+        timeout: Seconds a shard may take before its worker is treated as lost (None: no
+            limit).
+        num_cpus: CPUs each actor asks Ray for (1: one env process per core, as
+            ``SubprocVecEnv``).
+        seed: Env seed of env 0 (env j: ``seed + j``, as SB3 seeds a VecEnv), or None.
+    """
+
+    def __init__(
+        self,
+        trainer: Any,
+        expert: Expert,
+        first_episode: int = 0,
+        num_workers: int = 2,
+        envs_per_worker: int = 1,
+        address: str | None = None,
+        max_restarts: int = 3,
+        timeout: float | None = None,
+        num_cpus: float = 1.0,
+        seed: int | None = None,
+    ) -> None:
+        self.ray = import_ray()
+        if not self.ray.is_initialized():
+            self.ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        self.trainer = trainer
+        self.expert = expert
+        self.num_workers = int(num_workers)
+        self.envs_per_worker = int(envs_per_worker)
+        self.n_envs = self.num_workers * self.envs_per_worker
+        self.first_episode = int(first_episode)
+        self.max_restarts = int(max_restarts)
+        self.timeout = timeout
+        self.seed = seed
+        self.steps_collected = 0
+        self.expert_actions_executed = 0
+        self.simulated_steps = 0
+        """Rollout steps the workers simulated (SEARN, AggreVaTe)."""
+        self.replacements = np.zeros(self.num_workers, dtype=np.int64)
+        """How many times each worker has been replaced (over the run)."""
+        self.episode_counts = np.full(self.n_envs, -1, dtype=np.int64)
+        self._make_env = copy_factory(
+            trainer.env, trainer.wrap_training_env, expert, 'collector="ray"'
+        )
+        self._transpose = _check_vec_wrappers(trainer.env)
+        self._actor_class = self.ray.remote(num_cpus=num_cpus, max_restarts=0)(CollectionWorker)
+        self.workers: list[Any] = []
+        self._started = False
+
+    # ------------------------------------------------------------------ the interface
+    @property
+    def started(self) -> bool:
+        """Whether the workers exist (and have reset their envs)."""
+        return self._started
+
+    @property
+    def next_episode(self) -> int:
+        """An id above every episode id given so far."""
+        return self.first_episode + (int(self.episode_counts.max()) + 1) * self.n_envs
+
+    def env_indices(self, worker: int) -> list[int]:
+        """The global indices of worker ``worker``'s envs."""
+        return list(range(worker * self.envs_per_worker, (worker + 1) * self.envs_per_worker))
+
+    def start(self, observations: Any = None) -> None:
+        """Start the workers: each builds and resets its envs (the driver's stay unused)."""
+        state = self.ray.put(trainer_state(self.trainer))
+        self.workers = [self._spawn(index, state) for index in range(self.num_workers)]
+        self.ray.get([worker.pid.remote() for worker in self.workers], timeout=self.timeout)
+        self._started = True
+
+    def begin_round(self, seed: int, round_number: int) -> None:
+        """Remember the round's draws' seed (the workers draw them)."""
+        self._round_seed = (int(seed), int(round_number))
+
+    def collect(
+        self,
+        n_steps: int,
+        act: Any,
+        record: Any,
+        on_step: Callable[[CollectedStep], bool],
+        progress: Any = None,
+        budget_left: Any = None,
+        after_step: Any = None,
+    ) -> bool:
+        """Collect a round of ``n_steps`` steps in the workers; append it to the trainer's D.
+
+        The trainer's own hooks run in the workers (``act`` and ``record`` are its bound
+        methods, unused here); ``on_step`` is called once, for the whole round (SB3 callbacks
+        see one step of ``n_steps`` env steps).
+
+        Raises:
+            CollectionFailed: If a worker raised, or kept dying past ``max_restarts``.
+        """
+        if progress is not None:  # the constructor refused such trainers already
+            raise ValueError(
+                'collector="ray" collects rounds of a fixed number of steps; this trainer ends '
+                "its rounds or episodes as it goes (forward training, HG-DAgger, "
+                'round_ends="episode"): use the local collector.'
+            )
+        seed, round_number = self._round_seed
+        state = self.ray.put(trainer_state(self.trainer))
+        shards = self._collect_shards(state, round_number, n_steps, seed)
+        self._append(shards, round_number)
+        infos = [{"episode": info} for shard in shards for info in shard.episode_infos]
+        dones = np.ones(len(infos), dtype=bool)
+        counted = sum(shard.steps_collected for shard in shards)
+        last = self.trainer._last_obs  # the driver's env: SB3 keeps it between learn() calls
+        return on_step(CollectedStep(last, np.zeros(len(infos)), dones, infos, counted))
+
+    def end_episode(self, index: int) -> None:
+        """Not available: episodes run in the workers."""
+        raise NotImplementedError('collector="ray" cannot end an env\'s episode from the driver.')
+
+    def close(self) -> None:
+        """Stop the workers (their processes end; the Ray runtime stays up)."""
+        for worker in self.workers:
+            self.ray.kill(worker)
+        self.workers = []
+        self._started = False
+
+    # ------------------------------------------------------------------ workers and faults
+    def _spawn(self, index: int, state: Any) -> Any:
+        env_indices = self.env_indices(index)
+        seed = None
+        if self.seed is not None:
+            seed = self.seed + int(self.replacements[index]) * _RESEED
+        counts = self.episode_counts[env_indices]
+        counts = None if (counts < 0).all() else counts
+        return self._actor_class.options(scheduling_strategy="SPREAD").remote(
+            type(self.trainer),
+            state,
+            self._make_env,
+            self.expert,
+            env_indices,
+            self.n_envs,
+            self.first_episode,
+            counts,
+            seed,
+            self._transpose,
+        )
+
+    def _collect_shards(
+        self, state: Any, round_number: int, n_steps: int, seed: int
+    ) -> list[Shard]:
+        ray = self.ray
+        pending = {
+            worker.collect.remote(state, round_number, n_steps, seed): index
+            for index, worker in enumerate(self.workers)
+        }
+        shards: dict[int, Shard] = {}
+        restarts = 0
+        deadline = None if self.timeout is None else time.monotonic() + self.timeout
+        while pending:
+            left = None if deadline is None else max(deadline - time.monotonic(), 0.0)
+            ready, _ = ray.wait(list(pending), num_returns=1, timeout=left)
+            if not ready:  # the round's time is up: the late workers are lost
+                ready = list(pending)
+                lost = [pending[ref] for ref in ready]
+                for index in lost:
+                    ray.kill(self.workers[index])
+            for ref in ready:
+                index = pending.pop(ref)
+                try:
+                    shards[index] = ray.get(ref, timeout=0 if deadline else None)
+                    continue
+                except ray.exceptions.RayTaskError as error:
+                    if not _worker_lost(ray, error):
+                        raise CollectionFailed(
+                            f"Round {round_number}: worker {index} (envs "
+                            f"{self.env_indices(index)}) raised; its traceback:\n{error}"
+                        ) from None
+                except (ray.exceptions.RayActorError, ray.exceptions.GetTimeoutError):
+                    pass
+                restarts += 1
+                if restarts > self.max_restarts:
+                    raise CollectionFailed(
+                        f"Round {round_number} could not be collected: workers died "
+                        f"{restarts} times (max_restarts={self.max_restarts}). Nothing of "
+                        "this round was added to the dataset and the last checkpoint is "
+                        "intact: check the cluster's nodes, then resume the run (or raise "
+                        "collector_kwargs['max_restarts'])."
+                    )
+                self.replacements[index] += 1
+                self.workers[index] = self._spawn(index, state)
+                retry = self.workers[index].collect.remote(state, round_number, n_steps, seed)
+                pending[retry] = index
+                if deadline is not None:
+                    deadline = time.monotonic() + self.timeout  # type: ignore[operator]
+        return [shards[index] for index in range(self.num_workers)]
+
+    def _append(self, shards: list[Shard], round_number: int) -> None:
+        """Interleave the shards by (step, env) and append them to D in one call."""
+        dataset = self.trainer.dataset
+        step_index = np.concatenate([shard.step_index for shard in shards])
+        env_index = np.concatenate([shard.env_index for shard in shards])
+        order = np.lexsort((env_index, step_index))
+        for shard in shards:
+            self.steps_collected += shard.steps_collected
+            self.expert_actions_executed += shard.expert_actions_executed
+            self.simulated_steps += shard.simulated_steps
+        for index, shard in enumerate(shards):
+            self.episode_counts[self.env_indices(index)] = shard.episode_counts
+        if not len(order):
+            return
+        first = shards[0].observations
+        if isinstance(first, dict):
+            observations: Any = {
+                key: np.concatenate([shard.observations[key] for shard in shards])[order]
+                for key in first
+            }
+        else:
+            observations = np.concatenate([shard.observations for shard in shards])[order]
+        costs = None
+        if shards[0].costs is not None:
+            costs = np.concatenate([shard.costs for shard in shards])[order]  # type: ignore[misc]
+        dataset.extend(
+            observations,
+            np.concatenate([shard.actions for shard in shards])[order],
+            round_number=round_number,
+            episodes=np.concatenate([shard.episodes for shard in shards])[order],
+            steps=np.concatenate([shard.steps for shard in shards])[order],
+            weights=np.concatenate([shard.weights for shard in shards])[order],
+            costs=costs,
+        )
+
+
+def _worker_lost(ray: Any, error: Exception) -> bool:
+    """Whether a task error means the worker's process or node went away (not a bug)."""
+    cause = getattr(error, "cause", None)
+    return isinstance(cause, ray.exceptions.RayActorError | ray.exceptions.WorkerCrashedError)
+
+
+def _check_vec_wrappers(env: VecEnv) -> bool:
+    """Whether the driver's VecEnv transposes images; refuse wrappers a worker cannot copy."""
+    transpose = False
+    while isinstance(env, VecEnvWrapper):
+        if isinstance(env, VecTransposeImage):
+            transpose = True
+        else:
+            raise ValueError(
+                f'collector="ray" builds the envs in its workers and cannot copy the '
+                f"{type(env).__name__} around the training VecEnv (its state lives in the "
+                "driver): pass the env id, or a VecEnv without VecEnv wrappers."
+            )
+        env = env.venv
+    return transpose

@@ -1,0 +1,208 @@
+"""A Ray worker: its share of the training envs, the expert, and a replica of the trainer.
+
+The worker runs the very code a local round runs: a
+:class:`~dagger_gym.trainers.collection.RoundCollector` over its envs, calling a replica of the
+trainer's own hooks (``_behaviour_actions``, ``_record``), so that DAgger's mixing, SEARN's and
+AggreVaTe's rollouts from cloned states, labelling and episode rules are not written twice.
+Its envs hold global indices (a slice of the whole training VecEnv): with the per-env draws and
+episode numbering of the local collector, env j does in a worker what it does locally.
+
+At each round the driver sends the trainer's state once (the policy with its weights, the
+round, beta's schedule...: :func:`trainer_state`); the worker collects its share of the
+round's steps and returns a :class:`Shard`. This module does not import Ray: the driver wraps
+:class:`CollectionWorker` as an actor (:mod:`dagger_gym.distributed.collector`).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecTransposeImage
+
+from dagger_gym.experts import Expert
+from dagger_gym.trainers.collection import CollectedStep, RoundCollector
+
+__all__ = ["REPLICA_EXCLUDED", "CollectionWorker", "Shard", "trainer_state"]
+
+REPLICA_EXCLUDED = frozenset(
+    {
+        "env",
+        "eval_env",
+        "eval_env_arg",
+        "expert",
+        "dataset",
+        "learner",
+        "collector",
+        "_attached",
+        "_evaluator",
+        "_best_state",
+        "_cost_to_go",
+        "_logger",
+        "_custom_logger",
+        "_vec_normalize_env",
+        "ep_info_buffer",
+        "ep_success_buffer",
+        "_last_obs",
+        "_last_original_obs",
+        "_last_episode_starts",
+        "round_history",
+        "_online_losses",
+        "_rng",
+    }
+)
+"""Trainer attributes a worker does not receive: its own env, dataset and collector stand in
+for the driver's; the learner, the evaluation and the logs stay with the driver."""
+
+
+def trainer_state(trainer: Any) -> dict[str, Any]:
+    """What a worker's replica needs of the trainer this round (its policy included)."""
+    return {key: value for key, value in vars(trainer).items() if key not in REPLICA_EXCLUDED}
+
+
+@dataclass
+class Shard:
+    """One worker's part of a round, in the order it collected it.
+
+    ``step_index[r]`` is the vectorised step (within the round) of row r and ``env_index[r]``
+    its env's global index: the driver interleaves the shards by (step, env), the order in
+    which a local VecEnv of all the envs records them.
+    """
+
+    observations: Any
+    actions: np.ndarray
+    episodes: np.ndarray
+    steps: np.ndarray
+    weights: np.ndarray
+    costs: np.ndarray | None
+    step_index: np.ndarray
+    env_index: np.ndarray
+    steps_collected: int
+    expert_actions_executed: int
+    episode_counts: np.ndarray
+    """Each env's episode count at the round's end (the driver keeps it for a restart)."""
+    episode_infos: list[dict[str, Any]] = field(default_factory=list)
+    """The ``info["episode"]`` of every episode that ended (SB3's ``ep_info_buffer``)."""
+    simulated_steps: int = 0
+    """Steps spent in rollouts (SEARN, AggreVaTe)."""
+
+    def __len__(self) -> int:
+        return len(self.actions)
+
+
+class CollectionWorker:
+    """Builds its envs and the trainer's replica; collects its share of each round.
+
+    Args:
+        trainer_class: The trainer's class (its hooks run here).
+        state: :func:`trainer_state` of the driver's trainer.
+        make_env: Builds one training env (wrapped as the trainer wraps them).
+        expert: The expert (a privileged one runs here, next to its simulator).
+        env_indices: The global indices of this worker's envs.
+        total_envs: Envs over all workers.
+        first_episode: The run's first episode id (the driver's collector's).
+        episode_counts: Each env's episode count so far (a restarted worker continues them);
+            None for a new run.
+        seed: The env seed of global env 0 (env j is reset with ``seed + j``), or None.
+        transpose_images: Wrap the envs in ``VecTransposeImage``, as SB3 did the driver's.
+    """
+
+    def __init__(
+        self,
+        trainer_class: type,
+        state: dict[str, Any],
+        make_env: Callable[[], gym.Env[Any, Any]],
+        expert: Expert,
+        env_indices: list[int],
+        total_envs: int,
+        first_episode: int,
+        episode_counts: np.ndarray | None,
+        seed: int | None,
+        transpose_images: bool = False,
+    ) -> None:
+        import torch
+
+        torch.set_num_threads(1)  # one core per worker: Ray schedules one CPU per actor
+        venv: VecEnv = DummyVecEnv([make_env for _ in env_indices])
+        if transpose_images:
+            venv = VecTransposeImage(venv)
+        if seed is not None:
+            venv.seed(int(seed) + int(env_indices[0]))
+        replica = trainer_class.__new__(trainer_class)
+        replica.__dict__.update(state)
+        replica.env = venv
+        replica.expert = expert
+        replica.dataset = None
+        self.replica = replica
+        self.collector = RoundCollector(
+            venv, expert, first_episode, np.asarray(env_indices), total_envs
+        )
+        self.collector.start(venv.reset(), episode_counts)
+        replica.collector = self.collector
+
+    def pid(self) -> int:
+        """The worker's process id (the fault tests kill it)."""
+        return os.getpid()
+
+    def collect(self, state: dict[str, Any], round_number: int, n_steps: int, seed: int) -> Shard:
+        """Collect this worker's share of a round of ``n_steps`` steps over all envs.
+
+        Args:
+            state: :func:`trainer_state` of the driver's trainer for this round.
+            round_number: The round (it seeds the envs' draws).
+            n_steps: The round's steps over all envs (each worker keeps its envs' share).
+            seed: The run's collection seed.
+        """
+        replica, collector = self.replica, self.collector
+        replica.__dict__.update(state)
+        replica.dataset = replica._make_dataset()
+        collector.begin_round(seed, round_number)
+        executed, collected = collector.expert_actions_executed, collector.steps_collected
+        step_of_rows: list[np.ndarray] = []
+        infos: list[dict[str, Any]] = []
+        step = [0]
+
+        def record(obs: Any, labels: np.ndarray, keep: np.ndarray) -> None:
+            before = len(replica.dataset)
+            replica._record(obs, labels, keep)
+            step_of_rows.append(np.full(len(replica.dataset) - before, step[0], dtype=np.int64))
+
+        def on_step(collected_step: CollectedStep) -> bool:
+            step[0] += 1
+            infos.extend(
+                info["episode"]
+                for info, done in zip(collected_step.infos, collected_step.dones, strict=True)
+                if done and "episode" in info
+            )
+            return True
+
+        collector.collect(n_steps, act=replica._behaviour_actions, record=record, on_step=on_step)
+        dataset = replica.dataset
+        episodes = dataset.episodes.copy()
+        env_index = (episodes - collector.first_episode) % collector.total_envs
+        rollouts = getattr(replica, "_cost_to_go", None)
+        return Shard(
+            observations=_copy(dataset.observations),
+            actions=dataset.actions.copy(),
+            episodes=episodes,
+            steps=dataset.steps.copy(),
+            weights=dataset.weights.copy(),
+            costs=None if dataset.costs is None else dataset.costs.copy(),
+            step_index=np.concatenate(step_of_rows) if step_of_rows else np.zeros(0, np.int64),
+            env_index=env_index,
+            steps_collected=collector.steps_collected - collected,
+            expert_actions_executed=collector.expert_actions_executed - executed,
+            episode_counts=collector.episode_counts.copy(),
+            episode_infos=infos,
+            simulated_steps=0 if rollouts is None else int(rollouts.simulated_steps),
+        )
+
+
+def _copy(observations: Any) -> Any:
+    if isinstance(observations, dict):
+        return {key: value.copy() for key, value in observations.items()}
+    return observations.copy()

@@ -107,6 +107,9 @@ def train(args: argparse.Namespace) -> Path:
         overrides["n_timesteps"] = args.n_timesteps
     if args.threads:
         torch.set_num_threads(args.threads)
+    for flag in ("collector", "num_workers", "envs_per_worker", "ray_address"):
+        if getattr(args, flag) is not None:
+            overrides[flag] = getattr(args, flag)
     run_dir = next_run_dir(args.log_folder, args.algo, args.env, args.variant)
     model, n_timesteps, resolved = make_run(
         args.algo,
@@ -332,6 +335,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     train_parser.add_argument("--verbose", type=int, default=1)
     train_parser.add_argument("--progress-bar", action="store_true")
+    train_parser.add_argument(
+        "--collector",
+        choices=["local", "ray"],
+        help="where rounds are collected: this machine (default) or Ray workers",
+    )
+    train_parser.add_argument(
+        "--ray-address", help="the Ray cluster to attach to ('auto': the one `ray start` runs)"
+    )
+    train_parser.add_argument("--num-workers", type=_positive_int, help="Ray workers")
+    train_parser.add_argument("--envs-per-worker", type=_positive_int, help="envs per Ray worker")
     train_parser.set_defaults(handler=train)
 
     eval_parser = commands.add_parser("eval", help="evaluate a saved model")

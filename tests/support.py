@@ -120,3 +120,62 @@ def run_cli(*args: str, timeout: int = 300) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [str(command), *args], capture_output=True, text=True, timeout=timeout, cwd=Path.home()
     )
+
+
+def signal_after(expert: Any, labels: int, path: Path, fail: bool = False) -> Any:
+    """``expert``, which at its ``labels``-th label in a process writes ``pid node`` to ``path``.
+
+    Only the first process to get there writes (exclusive create): the fault tests wait for the
+    file and then kill that process, or remove its node, mid-round. With ``fail=True`` it raises
+    there instead (a worker whose expert raises). A local class: cloudpickle sends it to Ray
+    workers by value.
+    """
+    from dagger_gym.experts import Expert
+
+    class _Signal(Expert):
+        privileged = expert.privileged
+
+        def __init__(self) -> None:
+            super().__init__(expert.action_space)
+            self.count = 0
+
+        def _tick(self) -> None:
+            self.count += 1
+            if self.count != labels:
+                return
+            if fail:
+                raise RuntimeError(f"the expert failed at label {labels}")
+            import os
+
+            import ray
+
+            node = ray.get_runtime_context().get_node_id()
+            try:
+                with open(path, "x", encoding="utf-8") as handle:
+                    handle.write(f"{os.getpid()} {node}")
+            except FileExistsError:
+                pass
+
+        def _label(self, observation: Any, env: Any) -> Any:
+            self._tick()
+            return expert.label(observation, env)
+
+        def _label_batch(self, observations: Any) -> Any:
+            self._tick()
+            return expert.label_batch(observations)
+
+    return _Signal()
+
+
+def wait_for_file(path: Path, timeout: float = 60.0) -> str:
+    """The contents of ``path`` once it exists (polling), or AssertionError after ``timeout``."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.exists():
+            text = path.read_text(encoding="utf-8")
+            if text:
+                return text
+        time.sleep(0.01)
+    raise AssertionError(f"{path} did not appear within {timeout} s")

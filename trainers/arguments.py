@@ -109,7 +109,8 @@ def check_collector(
     """The collector's name, and for Ray the workers and envs per worker (their product: envs).
 
     ``envs_per_worker`` defaults to ``n_envs / num_workers`` (``n_envs`` must divide), so that
-    ``n_envs`` keeps meaning the run's envs and a Ray run equals a local run with as many.
+    ``n_envs`` keeps meaning the run's envs and a Ray run equals a local run with as many; with
+    ``n_envs`` left at 1, each worker holds one env.
 
     Raises:
         ValueError: For an unknown collector, a layout that does not divide, or a trainer whose
@@ -127,7 +128,9 @@ def check_collector(
             isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1
         ):
             raise ValueError(f"{name} must be a positive integer, got {value!r}.")
-    if envs_per_worker is None:
+    if envs_per_worker is None and n_envs == 1:
+        envs_per_worker = 1  # n_envs left at its default: one env per worker
+    elif envs_per_worker is None:
         if n_envs % num_workers:
             raise ValueError(
                 f"n_envs={n_envs} envs cannot be shared evenly by num_workers={num_workers}: "

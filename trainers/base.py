@@ -133,7 +133,8 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
             many envs. The envs are built from the training env's spec (pass an id); the
             driver keeps one env for the spaces, and evaluates in this process.
         num_workers: Ray actors (``collector="ray"``).
-        envs_per_worker: Envs per actor (default ``n_envs / num_workers``).
+        envs_per_worker: Envs per actor (default ``n_envs / num_workers``, 1 if ``n_envs``
+            is 1): the run has ``num_workers * envs_per_worker`` envs.
         ray_address: The Ray cluster to attach to (``"auto"``: the one ``ray start`` runs;
             None: Ray already initialised here, or a new local one).
         collector_kwargs: More arguments of :class:`~dagger_gym.distributed.RayCollector`
@@ -470,7 +471,10 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
                 seed,
             )
         assert self.env is not None
-        stats = self._evaluator.evaluate(self.policy, self.env)
+        remote = getattr(self.collector, "evaluate", None)  # Ray: in the workers
+        stats = remote(self._evaluator) if remote is not None else None
+        if stats is None:
+            stats = self._evaluator.evaluate(self.policy, self.env)
         if stats["eval_mean_reward"] > self.best_mean_reward or self._best_state is None:
             self.best_mean_reward = stats["eval_mean_reward"]
             self.best_round = self._round

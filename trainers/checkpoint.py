@@ -24,6 +24,7 @@ from dagger_gym.data import check_compatible as check_dataset_fits
 from dagger_gym.data.io import fsync_folder, new_file_mode
 from dagger_gym.experts import Expert
 from dagger_gym.policies import is_composite
+from dagger_gym.trainers.arguments import check_collector
 from dagger_gym.trainers.training_env import prepare_training_env
 
 __all__ = [
@@ -198,13 +199,17 @@ class Checkpoints:
             device: Torch device.
             expert: The expert (experts are not saved with a model; default: the shipped one).
             checkpoint_dir: Where later rounds are checkpointed (default: nowhere).
-            **kwargs: ``n_envs`` (copies of an env given by id), ``trust_pickle``, and
+            **kwargs: ``n_envs`` (copies of an env given by id), ``trust_pickle``,
+                ``collector`` (``"local"`` or ``"ray"``: where the loaded run collects), and
                 attributes to override, as in SB3.
 
         Returns:
             The trainer.
         """
         check_checkpoint_dir(checkpoint_dir)
+        if "collector" in kwargs:  # the constructor's name; the attribute is collector_type
+            kwargs["collector_type"] = kwargs.pop("collector")
+            check_collector(cls, kwargs["collector_type"], 1, 1, 1, "steps")
         n_envs = int(kwargs.pop("n_envs", 1))
         venv, resolved = prepare_training_env(env, expert, cls.wrap_training_env, n_envs)
         model = super().load(path, env=venv, device=device, **kwargs)  # type: ignore[misc]

@@ -91,6 +91,12 @@ class MixtureTrainer(ImitationAlgorithm):
         }
 
     def _snapshot_policy(self) -> Any:
+        for module in self.policy.modules():
+            # SB3 keeps the last batch's distribution, graph and all, which deepcopy refuses
+            # (its predict replaces it, but with Ray the driver's policy never predicts).
+            dist = getattr(module, "action_dist", None)
+            if getattr(dist, "distribution", None) is not None:
+                dist.distribution = None  # type: ignore[union-attr]
         return copy.deepcopy(self.policy), copy.deepcopy(self.policy_kwargs)
 
     def _restore_policy(self, snapshot: Any) -> None:

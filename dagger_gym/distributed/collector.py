@@ -36,6 +36,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecTranspose
 from dagger_gym.distributed.worker import CollectionWorker, Shard, trainer_state
 from dagger_gym.experts import Expert
 from dagger_gym.trainers.collection import CollectedStep
+from dagger_gym.trainers.evaluation import EvaluationEpisodes, RoundEvaluator
 from dagger_gym.trainers.training_env import copy_factory
 
 __all__ = ["CollectionFailed", "RayCollector", "import_ray"]
@@ -215,12 +216,58 @@ class RayCollector:
     def _collect_shards(
         self, state: Any, round_number: int, n_steps: int, seed: int
     ) -> list[Shard]:
+        def task(worker: Any, index: int) -> Any:
+            return worker.collect.remote(state, round_number, n_steps, seed)
+
+        shards = self._gather(state, round_number, dict.fromkeys(range(self.num_workers), task))
+        return [shards[index] for index in range(self.num_workers)]
+
+    def evaluate(self, evaluator: RoundEvaluator) -> dict[str, float] | None:
+        """The round's evaluation, its episodes split in blocks over the workers.
+
+        Episode k is reset with ``seed + k`` wherever it runs, so the scores are the driver's
+        (for a mixture policy, whose draws depend on how episodes are batched, the same in
+        distribution). Returns None where the evaluation must stay in the driver: an
+        evaluation env given as an object, or ``n_eval_episodes="all"``.
+        """
+        if evaluator.n_episodes == "all" or not (
+            evaluator.source is None or isinstance(evaluator.source, str)
+        ):
+            return None
+        blocks = np.array_split(np.arange(int(evaluator.n_episodes)), self.num_workers)
+        state = self.ray.put(trainer_state(self.trainer))
+
+        def task_for(block: np.ndarray) -> Callable[[Any, int], Any]:
+            def task(worker: Any, index: int) -> Any:
+                return worker.evaluate.remote(
+                    state,
+                    evaluator.source,
+                    evaluator.env_kwargs,
+                    int(block[0]),
+                    len(block),
+                    evaluator.seed,
+                )
+
+            return task
+
+        tasks = {index: task_for(block) for index, block in enumerate(blocks) if len(block)}
+        results = self._gather(state, self.trainer._round, tasks, "evaluated")
+        episodes = EvaluationEpisodes()
+        for index in sorted(results):
+            episodes.extend(results[index])
+        return episodes.summary()
+
+    def _gather(
+        self,
+        state: Any,
+        round_number: int,
+        tasks: dict[int, Callable[[Any, int], Any]],
+        what: str = "collected",
+    ) -> dict[int, Any]:
+        """Run ``tasks[i]`` on worker i; replace the workers that die and run theirs again."""
         ray = self.ray
-        pending = {
-            worker.collect.remote(state, round_number, n_steps, seed): index
-            for index, worker in enumerate(self.workers)
-        }
-        shards: dict[int, Shard] = {}
+        pending = {task(self.workers[index], index): index for index, task in tasks.items()}
+        shards: dict[int, Any] = {}
         restarts = 0
         deadline = None if self.timeout is None else time.monotonic() + self.timeout
         while pending:
@@ -247,7 +294,7 @@ class RayCollector:
                 restarts += 1
                 if restarts > self.max_restarts:
                     raise CollectionFailed(
-                        f"Round {round_number} could not be collected: workers died "
+                        f"Round {round_number} could not be {what}: workers died "
                         f"{restarts} times (max_restarts={self.max_restarts}). Nothing of "
                         "this round was added to the dataset and the last checkpoint is "
                         "intact: check the cluster's nodes, then resume the run (or raise "
@@ -255,11 +302,10 @@ class RayCollector:
                     )
                 self.replacements[index] += 1
                 self.workers[index] = self._spawn(index, state)
-                retry = self.workers[index].collect.remote(state, round_number, n_steps, seed)
-                pending[retry] = index
+                pending[tasks[index](self.workers[index], index)] = index
                 if deadline is not None:
                     deadline = time.monotonic() + self.timeout  # type: ignore[operator]
-        return [shards[index] for index in range(self.num_workers)]
+        return shards
 
     def _append(self, shards: list[Shard], round_number: int) -> None:
         """Interleave the shards by (step, env) and append them to D in one call."""

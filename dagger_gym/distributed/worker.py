@@ -9,7 +9,8 @@ episode numbering of the local collector, env j does in a worker what it does lo
 
 At each round the driver sends the trainer's state once (the policy with its weights, the
 round, beta's schedule...: :func:`trainer_state`); the worker collects its share of the
-round's steps and returns a :class:`Shard`. This module does not import Ray: the driver wraps
+round's steps and returns a :class:`Shard`. After the update, the workers run the round's
+evaluation episodes too, each a block of them. This module does not import Ray: the driver wraps
 :class:`CollectionWorker` as an actor (:mod:`dagger_gym.distributed.collector`).
 """
 
@@ -26,6 +27,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecTransposeIm
 
 from dagger_gym.experts import Expert
 from dagger_gym.trainers.collection import CollectedStep, RoundCollector
+from dagger_gym.trainers.evaluation import EvaluationEpisodes, RoundEvaluator
 
 __all__ = ["REPLICA_EXCLUDED", "CollectionWorker", "Shard", "trainer_state"]
 
@@ -143,6 +145,28 @@ class CollectionWorker:
         )
         self.collector.start(venv.reset(), episode_counts)
         replica.collector = self.collector
+        self._evaluators: dict[Any, RoundEvaluator] = {}
+
+    def evaluate(
+        self,
+        state: dict[str, Any],
+        source: str | None,
+        env_kwargs: dict[str, Any],
+        first: int,
+        count: int,
+        seed: int,
+    ) -> EvaluationEpisodes:
+        """Run evaluation episodes ``first .. first + count - 1`` of the learner (not the mixture).
+
+        Episode k is reset with ``seed + k`` as in the driver's
+        :class:`~dagger_gym.trainers.evaluation.RoundEvaluator`, so the workers' episodes, put
+        end to end, are the driver's.
+        """
+        self.replica.__dict__.update(state)
+        key = (source, tuple(sorted(env_kwargs.items())), first, count, seed)
+        if key not in self._evaluators:
+            self._evaluators[key] = RoundEvaluator(source, env_kwargs, count, None, seed + first)
+        return self._evaluators[key].run_episodes(self.replica.policy, self.collector.env)
 
     def pid(self) -> int:
         """The worker's process id (the fault tests kill it)."""

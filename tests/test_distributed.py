@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
+import sys
 import threading
 from collections.abc import Iterator
 from pathlib import Path
@@ -23,10 +25,12 @@ from support import signal_after, wait_for_file
 
 from dagger_gym.distributed import CollectionFailed, RayCollector
 from dagger_gym.experts import CostlyExpert, expert_for
-from dagger_gym.trainers import SEARN, AggreVaTe, DAgger, ForwardTraining
+from dagger_gym.trainers import SEARN, AggreVaTe, DAgger, DAggerSysID, ForwardTraining
 
 TIMEOUT = {"timeout": 120.0}
 """No shard may take longer: a hung test fails instead of waiting forever."""
+FAST = {"learner_kwargs": {"gradient_steps": 100}}
+"""Short updates: these tests are about collection."""
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +50,14 @@ def _pair(
     trainer: type, env_id: str = "CartPole-v1", steps: int = 301, rounds: int = 3, **kwargs: Any
 ) -> tuple[Any, Any]:
     """A local run with 4 envs and a Ray run with 2 workers x 2 envs, same seed."""
-    kwargs = {"steps_per_round": steps, "n_eval_episodes": 3, "seed": 3, "n_envs": 4, **kwargs}
+    kwargs = {
+        "steps_per_round": steps,
+        "n_eval_episodes": 3,
+        "seed": 3,
+        "n_envs": 4,
+        **FAST,
+        **kwargs,
+    }
     local = trainer("MlpPolicy", env_id, **kwargs).learn(steps * rounds)
     ray_kwargs = {"collector": "ray", "num_workers": 2, "collector_kwargs": TIMEOUT}
     remote = trainer("MlpPolicy", env_id, **ray_kwargs, **kwargs).learn(steps * rounds)
@@ -125,6 +136,7 @@ def _slow_dagger(tmp_path: Path, expert: Any, **kwargs: Any) -> DAgger:
         num_workers=2,
         collector_kwargs={**TIMEOUT, **kwargs},
         checkpoint_dir=tmp_path / "run",
+        **FAST,
     )
 
 
@@ -212,14 +224,19 @@ def test_a_worker_that_raises_reports_its_traceback(cluster: Cluster, tmp_path: 
     model.collector.close()
 
 
-def test_the_cli_trains_on_the_cluster(cluster: Cluster, tmp_path: Path) -> None:
-    """``dagger-gym train ... --collector ray --ray-address ADDRESS`` attaches to a cluster."""
-    from dagger_gym.cli import main
-
+def test_the_cli_attaches_to_a_running_cluster(cluster: Cluster, tmp_path: Path) -> None:
+    """``dagger-gym train ... --collector ray --ray-address auto`` in a new process."""
     argv = ["train", "--algo", "dagger", "--env", "CartPole-v1", "--n-timesteps", "500"]
-    argv += ["--collector", "ray", "--num-workers", "2", "--ray-address", cluster.address]
+    argv += ["--collector", "ray", "--num-workers", "2", "--ray-address", "auto"]
     argv += ["--hyperparams", "n_eval_episodes=2", "--log-folder", str(tmp_path)]
-    assert main(argv) == 0
+    done = subprocess.run(
+        [sys.executable, "-m", "dagger_gym.cli", *argv],
+        capture_output=True,
+        text=True,
+        timeout=240,
+        env={**os.environ, "RAY_ADDRESS": cluster.address},
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
     (run,) = (tmp_path / "dagger").iterdir()
     config = (run / "config.yml").read_text(encoding="utf-8")
     assert "collector: ray" in config and "num_workers: 2" in config
@@ -241,3 +258,5 @@ def test_bad_collector_arguments_name_the_fix() -> None:
         DAgger("MlpPolicy", "CartPole-v1", collector="ray", n_envs=3, num_workers=2)
     with pytest.raises(ValueError, match="num_workers must be a positive integer"):
         DAgger("MlpPolicy", "CartPole-v1", collector="ray", num_workers=0)
+    with pytest.raises(ValueError, match='leave collector="local"'):
+        DAggerSysID("linear", "DaggerGym/HelicopterHover-v0", collector="ray")

@@ -14,6 +14,7 @@ import gymnasium as gym
 import numpy as np
 
 from dagger_gym.naming import did_you_mean
+from dagger_gym.trainers.hooks import RoundHooks
 
 __all__ = [
     "RENAMED",
@@ -142,11 +143,9 @@ def check_collector(
             f"n_envs={n_envs} disagrees with num_workers={num_workers} x "
             f"envs_per_worker={envs_per_worker}: leave one of them out."
         )
-    from dagger_gym.trainers.base import ImitationAlgorithm
-
     own_rounds = (
-        trainer._round_progress is not ImitationAlgorithm._round_progress
-        or trainer._after_step is not ImitationAlgorithm._after_step
+        trainer._round_progress is not RoundHooks._round_progress
+        or trainer._after_step is not RoundHooks._after_step
     )
     if own_rounds or round_ends != "steps":
         raise ValueError(

@@ -89,6 +89,7 @@ class SysIDAlgorithm:
         checkpoint_dir: If set, ``model.zip`` and ``dataset.npz`` are written there each round.
         verbose: 0 silent, 1 round summaries.
         seed: Seed of every draw (episode seeds, noise, a neural model's weights).
+        collector: Only ``"local"``: the batched env is already one numpy call per step.
     """
 
     log_prefix: ClassVar[str] = "sysid"
@@ -111,7 +112,14 @@ class SysIDAlgorithm:
         checkpoint_dir: str | os.PathLike[str] | None = None,
         verbose: int = 0,
         seed: int | None = None,
+        collector: str = "local",
     ) -> None:
+        if collector != "local":
+            raise ValueError(
+                f"{type(self).__name__} collects its transitions in one batched env (one numpy "
+                f"call steps every trajectory of a round); collector={collector!r} is for the "
+                'imitation trainers (DAgger, SEARN, ...): leave collector="local".'
+            )
         if expert is not None and expert != "env" and not isinstance(expert, EnvExpert):
             raise ValueError(
                 "system identification uses the env's own expert (expert_action(), for nu_e and "

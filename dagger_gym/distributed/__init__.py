@@ -9,7 +9,19 @@ the ``[ray]`` extra: ``pip install "dagger-gym[ray]"``.
 
 from __future__ import annotations
 
-from dagger_gym.distributed.collector import CollectionFailed, RayCollector, import_ray
+from dagger_gym.distributed.collector import (
+    CollectionFailed,
+    RayCollector,
+    import_ray,
+    merge_shards,
+)
 from dagger_gym.distributed.worker import CollectionWorker, Shard
 
-__all__ = ["CollectionFailed", "CollectionWorker", "RayCollector", "Shard", "import_ray"]
+__all__ = [
+    "CollectionFailed",
+    "CollectionWorker",
+    "RayCollector",
+    "Shard",
+    "import_ray",
+    "merge_shards",
+]

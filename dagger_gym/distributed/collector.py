@@ -39,7 +39,7 @@ from dagger_gym.trainers.collection import CollectedStep
 from dagger_gym.trainers.evaluation import EvaluationEpisodes, RoundEvaluator
 from dagger_gym.trainers.training_env import copy_factory
 
-__all__ = ["CollectionFailed", "RayCollector", "import_ray"]
+__all__ = ["CollectionFailed", "RayCollector", "import_ray", "merge_shards"]
 
 _RESEED = 1_000_003
 """Env seeds of a replaced worker: ``seed + j + replacements * _RESEED``."""
@@ -109,6 +109,9 @@ class RayCollector:
         self.expert_actions_executed = 0
         self.simulated_steps = 0
         """Rollout steps the workers simulated (SEARN, AggreVaTe)."""
+        self.driver_cpu_seconds = 0.0
+        """CPU time the driver spent on the last round's collection (broadcast, waiting for,
+        receiving and merging shards): what limits how many workers one driver can feed."""
         self.replacements = np.zeros(self.num_workers, dtype=np.int64)
         """How many times each worker has been replaced (over the run)."""
         self.episode_counts = np.full(self.n_envs, -1, dtype=np.int64)
@@ -172,9 +175,11 @@ class RayCollector:
                 'round_ends="episode"): use the local collector.'
             )
         seed, round_number = self._round_seed
+        cpu = time.process_time()
         state = self.ray.put(trainer_state(self.trainer))
         shards = self._collect_shards(state, round_number, n_steps, seed)
         self._append(shards, round_number)
+        self.driver_cpu_seconds = time.process_time() - cpu
         infos = [{"episode": info} for shard in shards for info in shard.episode_infos]
         dones = np.ones(len(infos), dtype=bool)
         counted = sum(shard.steps_collected for shard in shards)
@@ -308,39 +313,47 @@ class RayCollector:
         return shards
 
     def _append(self, shards: list[Shard], round_number: int) -> None:
-        """Interleave the shards by (step, env) and append them to D in one call."""
-        dataset = self.trainer.dataset
-        step_index = np.concatenate([shard.step_index for shard in shards])
-        env_index = np.concatenate([shard.env_index for shard in shards])
-        order = np.lexsort((env_index, step_index))
-        for shard in shards:
+        """Count the shards, keep their envs' episode counts, append them to D in one call."""
+        for index, shard in enumerate(shards):
             self.steps_collected += shard.steps_collected
             self.expert_actions_executed += shard.expert_actions_executed
             self.simulated_steps += shard.simulated_steps
-        for index, shard in enumerate(shards):
             self.episode_counts[self.env_indices(index)] = shard.episode_counts
-        if not len(order):
-            return
-        first = shards[0].observations
-        if isinstance(first, dict):
-            observations: Any = {
-                key: np.concatenate([shard.observations[key] for shard in shards])[order]
-                for key in first
-            }
-        else:
-            observations = np.concatenate([shard.observations for shard in shards])[order]
-        costs = None
-        if shards[0].costs is not None:
-            costs = np.concatenate([shard.costs for shard in shards])[order]  # type: ignore[misc]
-        dataset.extend(
-            observations,
-            np.concatenate([shard.actions for shard in shards])[order],
-            round_number=round_number,
-            episodes=np.concatenate([shard.episodes for shard in shards])[order],
-            steps=np.concatenate([shard.steps for shard in shards])[order],
-            weights=np.concatenate([shard.weights for shard in shards])[order],
-            costs=costs,
-        )
+        rows = merge_shards(shards)
+        if rows is not None:
+            self.trainer.dataset.extend(**rows, round_number=round_number)
+
+
+def merge_shards(shards: list[Shard]) -> dict[str, Any] | None:
+    """The shards' rows interleaved by (step, env), as ``AggregatedDataset.extend``'s keywords.
+
+    That is the order a local VecEnv of all the envs records them in. None for no rows.
+    """
+    step_index = np.concatenate([shard.step_index for shard in shards])
+    env_index = np.concatenate([shard.env_index for shard in shards])
+    order = np.lexsort((env_index, step_index))
+    if not len(order):
+        return None
+
+    def joined(name: str) -> np.ndarray:
+        return np.concatenate([getattr(shard, name) for shard in shards])[order]
+
+    first = shards[0].observations
+    if isinstance(first, dict):
+        observations: Any = {
+            key: np.concatenate([shard.observations[key] for shard in shards])[order]
+            for key in first
+        }
+    else:
+        observations = joined("observations")
+    return {
+        "observations": observations,
+        "actions": joined("actions"),
+        "episodes": joined("episodes"),
+        "steps": joined("steps"),
+        "weights": joined("weights"),
+        "costs": None if shards[0].costs is None else joined("costs"),
+    }
 
 
 def _worker_lost(ray: Any, error: Exception) -> bool:

@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import ray
@@ -24,6 +25,7 @@ from ray.cluster_utils import Cluster
 from support import signal_after, wait_for_file
 
 from dagger_gym.distributed import CollectionFailed, RayCollector
+from dagger_gym.distributed.collector import connect
 from dagger_gym.experts import CostlyExpert, expert_for
 from dagger_gym.trainers import SEARN, AggreVaTe, DAgger, DAggerSysID, ForwardTraining
 
@@ -249,6 +251,25 @@ def test_trainers_whose_rounds_end_as_they_go_refuse_ray() -> None:
         ForwardTraining("MlpPolicy", "CartPole-v1", collector="ray")
     with pytest.raises(ValueError, match="round_ends"):
         DAgger("MlpPolicy", "CartPole-v1", collector="ray", round_ends="episode")
+
+
+def test_an_address_where_no_cluster_runs_fails_at_once() -> None:
+    with pytest.raises(ConnectionError, match=r"No Ray cluster answers.*ray start --head"):
+        connect(ray, "127.0.0.1:1")  # Ray itself would retry for minutes
+
+
+def test_envs_a_worker_cannot_rebuild_are_refused(cluster: Cluster, cartpole_expert: Any) -> None:
+    from gymnasium.envs.classic_control import CartPoleEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    no_spec = DummyVecEnv([CartPoleEnv])
+    model = DAgger("MlpPolicy", no_spec, expert=cartpole_expert, collector="ray")
+    with pytest.raises(ValueError, match=r'collector="ray": copies .* from its spec'):
+        model.learn(100)
+    normalized = VecNormalize(DummyVecEnv([lambda: gym.make("CartPole-v1")]))
+    model = DAgger("MlpPolicy", normalized, expert=cartpole_expert, collector="ray")
+    with pytest.raises(ValueError, match="cannot copy the VecNormalize"):
+        model.learn(100)
 
 
 def test_bad_collector_arguments_name_the_fix() -> None:

@@ -135,8 +135,8 @@ def copy_factory(
     spec = venv.get_attr("spec", [0])[0]
     if spec is None:
         raise ValueError(
-            f"{purpose} need copies of the training env, and it has no spec: build it with "
-            "gymnasium.make (or pass the env id)."
+            f"{purpose}: copies of the training env are built from its spec, and it has none: "
+            "build the env with gymnasium.make (or pass its id)."
         )
 
     def make_env() -> gym.Env[Any, Any]:

@@ -26,6 +26,7 @@ counts but no longer draw-for-draw the local run.
 
 from __future__ import annotations
 
+import socket
 import time
 from collections.abc import Callable
 from typing import Any
@@ -95,7 +96,7 @@ class RayCollector:
     ) -> None:
         self.ray = import_ray()
         if not self.ray.is_initialized():
-            self.ray.init(address=address, include_dashboard=False, log_to_driver=False)
+            connect(self.ray, address)
         self.trainer = trainer
         self.expert = expert
         self.num_workers = int(num_workers)
@@ -354,6 +355,30 @@ def merge_shards(shards: list[Shard]) -> dict[str, Any] | None:
         "weights": joined("weights"),
         "costs": None if shards[0].costs is None else joined("costs"),
     }
+
+
+def connect(ray: Any, address: str | None) -> None:
+    """``ray.init(address)``, with a message that says what to do when nothing answers there.
+
+    Ray retries an address where no cluster runs for minutes; a ``host:port`` that refuses a
+    TCP connection within 5 s is reported at once instead.
+    """
+    fix = (
+        "start one with `ray start --head` (and `ray start --address HEAD_IP:6379` on the "
+        "other machines), or pass ray_address=None for a Ray on this machine alone."
+    )
+    if address not in (None, "auto", "local") and not address.startswith("ray://"):
+        host, _, port = address.rpartition(":")
+        try:
+            socket.create_connection((host or "127.0.0.1", int(port)), timeout=5.0).close()
+        except (OSError, ValueError) as error:
+            raise ConnectionError(
+                f"No Ray cluster answers at ray_address={address!r} ({error}): {fix}"
+            ) from None
+    try:
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    except ConnectionError as error:
+        raise ConnectionError(f"Cannot attach to a Ray cluster ({error}): {fix}") from None
 
 
 def _worker_lost(ray: Any, error: Exception) -> bool:

@@ -90,6 +90,8 @@ def test_a_ray_run_equals_a_local_run(cluster: Cluster, trainer: type, kwargs: d
         if trainer is SEARN and key.startswith("eval"):
             continue  # a mixture's evaluation draws depend on how episodes are batched
         assert [r[key] for r in local.round_history] == [r[key] for r in remote.round_history]
+    if trainer is not DAgger:  # the rollouts ran in the workers, step for step
+        assert remote.collector.simulated_steps == local._cost_to_go.simulated_steps > 0
     # Same data, same learner seed: the same policy after every round.
     for x, y in zip(local.policy.parameters(), remote.policy.parameters(), strict=True):
         torch.testing.assert_close(x, y, rtol=0, atol=0)

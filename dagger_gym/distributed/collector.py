@@ -299,11 +299,16 @@ class RayCollector:
                     pass
                 restarts += 1
                 if restarts > self.max_restarts:
+                    kept = (
+                        "Nothing of this round was added to the dataset and the"
+                        if what == "collected"
+                        else "The"
+                    )
                     raise CollectionFailed(
                         f"Round {round_number} could not be {what}: workers died "
-                        f"{restarts} times (max_restarts={self.max_restarts}). Nothing of "
-                        "this round was added to the dataset and the last checkpoint is "
-                        "intact: check the cluster's nodes, then resume the run (or raise "
+                        f"{restarts} times (max_restarts={self.max_restarts}). {kept} "
+                        "checkpoint of the last complete round is intact: check the "
+                        "cluster's nodes, then resume the run (or raise "
                         "collector_kwargs['max_restarts'])."
                     )
                 self.replacements[index] += 1

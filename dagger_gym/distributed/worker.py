@@ -90,7 +90,7 @@ class Shard:
     episode_infos: list[dict[str, Any]] = field(default_factory=list)
     """The ``info["episode"]`` of every episode that ended (SB3's ``ep_info_buffer``)."""
     simulated_steps: int = 0
-    """Steps spent in rollouts (SEARN, AggreVaTe)."""
+    """Steps spent in this round's rollouts (SEARN, AggreVaTe)."""
 
     def __len__(self) -> int:
         return len(self.actions)
@@ -186,6 +186,7 @@ class CollectionWorker:
         replica.dataset = replica._make_dataset()
         collector.begin_round(seed, round_number)
         executed, collected = collector.expert_actions_executed, collector.steps_collected
+        simulated = _simulated_steps(replica)
         step_of_rows: list[np.ndarray] = []
         infos: list[dict[str, Any]] = []
         step = [0]
@@ -208,7 +209,6 @@ class CollectionWorker:
         dataset = replica.dataset
         episodes = dataset.episodes.copy()
         env_index = (episodes - collector.first_episode) % collector.total_envs
-        rollouts = getattr(replica, "_cost_to_go", None)
         return Shard(
             observations=_copy(dataset.observations),
             actions=dataset.actions.copy(),
@@ -222,8 +222,14 @@ class CollectionWorker:
             expert_actions_executed=collector.expert_actions_executed - executed,
             episode_counts=collector.episode_counts.copy(),
             episode_infos=infos,
-            simulated_steps=0 if rollouts is None else int(rollouts.simulated_steps),
+            simulated_steps=_simulated_steps(replica) - simulated,
         )
+
+
+def _simulated_steps(replica: Any) -> int:
+    """Rollout steps the replica has simulated since its worker started (SEARN, AggreVaTe)."""
+    rollouts = getattr(replica, "_cost_to_go", None)
+    return 0 if rollouts is None else int(rollouts.simulated_steps)
 
 
 def _copy(observations: Any) -> Any:

@@ -274,6 +274,22 @@ def test_envs_a_worker_cannot_rebuild_are_refused(cluster: Cluster, cartpole_exp
         model.learn(100)
 
 
+def test_more_workers_than_the_cluster_has_cpus_fail_with_the_fix(cluster: Cluster) -> None:
+    model = DAgger(
+        "MlpPolicy",
+        "CartPole-v1",
+        collector="ray",
+        num_workers=5,  # 3 nodes of 1 CPU
+        collector_kwargs={"start_timeout": 3.0},
+    )
+    with (
+        pytest.warns(UserWarning, match="need 5 CPUs"),
+        pytest.raises(CollectionFailed, match=r"did not start within 3 s.*lower num_workers"),
+    ):
+        model.learn(100)
+    assert model.collector.workers == []  # the ones that started were stopped
+
+
 def test_bad_collector_arguments_name_the_fix() -> None:
     with pytest.raises(ValueError, match="Did you mean 'ray'"):
         DAgger("MlpPolicy", "CartPole-v1", collector="rya")

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import socket
 import time
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -78,6 +79,8 @@ class RayCollector:
             limit).
         num_cpus: CPUs each actor asks Ray for (1: one env process per core, as
             ``SubprocVecEnv``).
+        start_timeout: Seconds the workers may take to start (Ray waits for CPUs that an
+            autoscaler may add; a cluster without them fails here, saying so).
         seed: Env seed of env 0 (env j: ``seed + j``, as SB3 seeds a VecEnv), or None.
     """
 
@@ -92,6 +95,7 @@ class RayCollector:
         max_restarts: int = 3,
         timeout: float | None = None,
         num_cpus: float = 1.0,
+        start_timeout: float = 300.0,
         seed: int | None = None,
     ) -> None:
         self.ray = import_ray()
@@ -105,6 +109,8 @@ class RayCollector:
         self.first_episode = int(first_episode)
         self.max_restarts = int(max_restarts)
         self.timeout = timeout
+        self.num_cpus = float(num_cpus)
+        self.start_timeout = float(start_timeout)
         self.seed = seed
         self.steps_collected = 0
         self.expert_actions_executed = 0
@@ -140,10 +146,32 @@ class RayCollector:
         return list(range(worker * self.envs_per_worker, (worker + 1) * self.envs_per_worker))
 
     def start(self, observations: Any = None) -> None:
-        """Start the workers: each builds and resets its envs (the driver's stay unused)."""
+        """Start the workers: each builds and resets its envs (the driver's stay unused).
+
+        Raises:
+            CollectionFailed: If the workers have not all started within ``start_timeout``
+                (the cluster lacks the CPUs they ask for, or their envs fail to build).
+        """
+        needed = self.num_workers * self.num_cpus
+        available = float(self.ray.cluster_resources().get("CPU", 0.0))
+        shortage = (
+            f"{self.num_workers} workers of num_cpus={self.num_cpus:g} need {needed:g} CPUs and "
+            f"the Ray cluster has {available:g}: lower num_workers, pass "
+            "collector_kwargs={'num_cpus': ...} below 1, or add nodes (ray start --address ...)"
+        )
+        if needed > available:
+            warnings.warn(shortage + "; waiting for an autoscaler.", stacklevel=3)
         state = self.ray.put(trainer_state(self.trainer))
         self.workers = [self._spawn(index, state) for index in range(self.num_workers)]
-        self.ray.get([worker.pid.remote() for worker in self.workers], timeout=self.timeout)
+        try:
+            pids = [worker.pid.remote() for worker in self.workers]
+            self.ray.get(pids, timeout=self.start_timeout)
+        except self.ray.exceptions.GetTimeoutError:
+            self.close()
+            reason = shortage if needed > available else "their envs may not build there"
+            raise CollectionFailed(
+                f"The Ray workers did not start within {self.start_timeout:g} s: {reason}."
+            ) from None
         self._started = True
 
     def begin_round(self, seed: int, round_number: int) -> None:

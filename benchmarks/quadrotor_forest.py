@@ -28,26 +28,36 @@ labels (about two forests each, 20,000 in all), a [256, 256] tanh MLP (``MlpPoli
 ``net_arch``), warm-started Follow-the-Leader with 2,000 gradient steps of 64 samples a round
 (``learner_kwargs``), learning rate 1e-3, no evaluation inside the trainer
 (``n_eval_episodes=0``, so the last round's policy is scored: the test forests never select
-a policy). Tuning tried [64, 64] too: without the observation's lateral offset most failures
-of both methods were corridor exits; with it, [256, 256] gave DAgger 0.92 success and
-673 m per collision at round 10 against supervised's 0.71 and 137 m on the tuning forests.
-Each (method, seed) run is seeded and runs in its own process (a ``spawn`` pool of
-``--workers``), so the workers change only the wall time: about 9 minutes on 2 cores.
+a policy), ``--test-forests`` 100. Tuning tried [64, 64] too: without the observation's
+lateral offset most failures of both methods were corridor exits; with it, [256, 256] gave
+DAgger 0.92 success and 673 m per collision at round 10 against supervised's 0.71 and 137 m
+on 30 tuning forests. 30 forests then gave 2.0x on the test forests (round 10: DAgger 0.92
++-0.05 and 534 m, supervised 0.76 +-0.17 and 262 m; 4.2x at round 8), so the evaluation was
+widened to 100 forests to lower the noise, decided on the tuning forests only with the other
+settings unchanged: ``--test-seed 20000 --test-forests 100`` gave at round 10 DAgger 0.92
++-0.15 success and 754 +-1641 m per collision against supervised's 0.73 +-0.13 and
+167 +-178 m (4.5x; 2.8x at round 8, 4.3x at round 5). Each (method, seed) run is seeded and
+runs in its own process (a ``spawn`` pool of ``--workers``), so the workers change only the
+wall time: about 13 minutes on 2 cores.
 
-Measured on the test forests (``python benchmarks/quadrotor_forest.py``, 523 s on 2 cores),
-round 10: DAgger 0.92 +-0.05 success (the expert 1.00) and 534 +-763 m per collision,
-supervised 0.76 +-0.17 and 262 +-397 m (2.0x; round 8: 695 against 166 m, 4.2x).
+Measured on the test forests (``python benchmarks/quadrotor_forest.py``, 782 s on 2 cores),
+round 10: DAgger 0.92 +-0.05 success (the expert 1.00) and 477 +-566 m per collision,
+supervised 0.77 +-0.17 and 306 +-474 m: 1.6x, not the 3x of the tuning forests. The ratio of
+the seed means, rounds 1 to 10: 1.0 0.3 2.1 3.5 2.7 1.8 3.3 6.9 3.8 1.6. DAgger's success
+passes 90% of the expert's; its distance per collision is not several times supervised's
+at the last round (one supervised seed flew 467 m per collision at round 10).
 
-Distance per collision is a ratio with a heavy tail (one collision more or less over the 30
-forests halves or doubles it), and a policy's success moves by a few forests between rounds:
+Distance per collision is a ratio with a heavy tail (a seed without a collision scores the
+whole 3,000 m of the 100 forests, and a good policy's few collisions make one more or less
+move it by a large fraction), and a policy's success moves by a few forests between rounds:
 read the curves over several rounds, not one point.
 
 Prints per round the mean over ``--seeds`` (3) and the half-width of a 95% Student-t
-interval, the expert on the same forests, and writes a PNG with both figures against the
-expert labels collected.
+interval, DAgger's distance per collision over supervised's each round, the expert on the
+same forests, and writes a PNG with both figures against the expert labels collected.
 
     python benchmarks/quadrotor_forest.py [--seeds 3] [--rounds 10] [--labels-per-round 2000]
-        [--test-forests 30] [--workers 2] [--output docs/quadrotor_forest.png]
+        [--test-forests 100] [--workers 2] [--output docs/quadrotor_forest.png]
 """
 
 from __future__ import annotations
@@ -190,6 +200,13 @@ def print_table(results: dict[str, dict[str, np.ndarray]], rounds: int) -> None:
             print(f"{name:<12}" + "".join(fmt.format(mean[r - 1], half[r - 1]) for r in shown))
     first = next(iter(results.values()))["labels"].mean(0)
     print(f"{'labels':<12}" + "".join(f"{first[r - 1]:>16.0f}" for r in shown))
+    if {"DAgger", "Supervised"} <= results.keys():
+        dagger, supervised = (results[n]["per_collision"].mean(0) for n in ("DAgger", "Supervised"))
+        ratio = dagger / supervised
+        print(
+            "DAgger / Supervised distance per collision (means over the seeds), rounds 1 to "
+            f"{rounds}: " + " ".join(f"{r:.1f}" for r in ratio)
+        )
     for name, result in results.items():
         print(f"{name}: {np.mean(result['seconds']):.0f} s per run")
 
@@ -203,7 +220,7 @@ def main() -> None:
     parser.add_argument("--gradient-steps", type=int, default=2000)
     parser.add_argument("--learning-rate", type=float, default=1e-3)
     parser.add_argument("--net-arch", type=int, nargs="+", default=[256, 256])
-    parser.add_argument("--test-forests", type=int, default=30)
+    parser.add_argument("--test-forests", type=int, default=100)
     parser.add_argument("--test-seed", type=int, default=TEST_SEED)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--methods", nargs="*", default=list(METHODS), choices=list(METHODS))

@@ -25,7 +25,7 @@ from ray.cluster_utils import Cluster
 from support import signal_after, wait_for_file
 
 from dagger_gym.distributed import CollectionFailed, RayCollector
-from dagger_gym.distributed.collector import connect
+from dagger_gym.distributed.cluster import connect
 from dagger_gym.experts import CostlyExpert, expert_for
 from dagger_gym.trainers import SEARN, AggreVaTe, DAgger, DAggerSysID, ForwardTraining
 

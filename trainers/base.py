@@ -261,9 +261,7 @@ class ImitationAlgorithm(RoundHooks, Checkpoints, SafeSerialization, BaseAlgorit
         self._attached: torch.nn.Module | None = None
         if self.dataset is None:
             self.dataset = self._make_dataset()
-        if getattr(self, "_rng", None) is None:  # a loaded model keeps its saved generator
-            self._rng = np.random.default_rng(self.seed)
-        if getattr(self, "_collection_seed", None) is None:  # and its collection streams
+        if getattr(self, "_collection_seed", None) is None:  # a loaded model keeps its streams
             self._collection_seed = collection_seed(self.seed)
         self._evaluator: RoundEvaluator | None = None
 

@@ -209,7 +209,14 @@ class Checkpoints:
         check_checkpoint_dir(checkpoint_dir)
         if "collector" in kwargs:  # the constructor's name; the attribute is collector_type
             kwargs["collector_type"] = kwargs.pop("collector")
-            check_collector(cls, kwargs["collector_type"], 1, 1, 1, "steps")
+            check_collector(  # the name, and whether this trainer can collect on Ray
+                cls,
+                kwargs["collector_type"],
+                n_envs=1,
+                num_workers=1,
+                envs_per_worker=1,
+                round_ends="steps",
+            )
         n_envs = int(kwargs.pop("n_envs", 1))
         venv, resolved = prepare_training_env(env, expert, cls.wrap_training_env, n_envs)
         model = super().load(path, env=venv, device=device, **kwargs)  # type: ignore[misc]

@@ -9,19 +9,17 @@ the ``[ray]`` extra: ``pip install "dagger-gym[ray]"``.
 
 from __future__ import annotations
 
-from dagger_gym.distributed.collector import (
-    CollectionFailed,
-    RayCollector,
-    import_ray,
-    merge_shards,
-)
-from dagger_gym.distributed.worker import CollectionWorker, Shard
+from dagger_gym.distributed.cluster import connect, import_ray
+from dagger_gym.distributed.collector import CollectionFailed, RayCollector
+from dagger_gym.distributed.shards import Shard, merge_shards
+from dagger_gym.distributed.worker import CollectionWorker
 
 __all__ = [
     "CollectionFailed",
     "CollectionWorker",
     "RayCollector",
     "Shard",
+    "connect",
     "import_ray",
     "merge_shards",
 ]

@@ -26,7 +26,6 @@ counts but no longer draw-for-draw the local run.
 
 from __future__ import annotations
 
-import socket
 import time
 import warnings
 from collections.abc import Callable
@@ -35,13 +34,15 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecTransposeImage
 
-from dagger_gym.distributed.worker import CollectionWorker, Shard, trainer_state
+from dagger_gym.distributed.cluster import connect, import_ray
+from dagger_gym.distributed.shards import Shard, merge_shards
+from dagger_gym.distributed.worker import CollectionWorker, trainer_state
 from dagger_gym.experts import Expert
 from dagger_gym.trainers.collection import CollectedStep
 from dagger_gym.trainers.evaluation import EvaluationEpisodes, RoundEvaluator
 from dagger_gym.trainers.training_env import copy_factory
 
-__all__ = ["CollectionFailed", "RayCollector", "import_ray", "merge_shards"]
+__all__ = ["CollectionFailed", "RayCollector"]
 
 _RESEED = 1_000_003
 """Env seeds of a replaced worker: ``seed + j + replacements * _RESEED``."""
@@ -49,17 +50,6 @@ _RESEED = 1_000_003
 
 class CollectionFailed(RuntimeError):
     """A round could not be collected: a worker kept dying, or raised."""
-
-
-def import_ray() -> Any:
-    """Import Ray, or say which extra installs it."""
-    try:
-        import ray
-    except ImportError as error:  # pragma: no cover - the [test] extra installs Ray
-        raise ImportError(
-            'collector="ray" needs Ray: pip install "dagger-gym[ray]" (or pip install "ray>=2.9").'
-        ) from error
-    return ray
 
 
 class RayCollector:
@@ -356,62 +346,6 @@ class RayCollector:
         rows = merge_shards(shards)
         if rows is not None:
             self.trainer.dataset.extend(**rows, round_number=round_number)
-
-
-def merge_shards(shards: list[Shard]) -> dict[str, Any] | None:
-    """The shards' rows interleaved by (step, env), as ``AggregatedDataset.extend``'s keywords.
-
-    That is the order a local VecEnv of all the envs records them in. None for no rows.
-    """
-    step_index = np.concatenate([shard.step_index for shard in shards])
-    env_index = np.concatenate([shard.env_index for shard in shards])
-    order = np.lexsort((env_index, step_index))
-    if not len(order):
-        return None
-
-    def joined(name: str) -> np.ndarray:
-        return np.concatenate([getattr(shard, name) for shard in shards])[order]
-
-    first = shards[0].observations
-    if isinstance(first, dict):
-        observations: Any = {
-            key: np.concatenate([shard.observations[key] for shard in shards])[order]
-            for key in first
-        }
-    else:
-        observations = joined("observations")
-    return {
-        "observations": observations,
-        "actions": joined("actions"),
-        "episodes": joined("episodes"),
-        "steps": joined("steps"),
-        "weights": joined("weights"),
-        "costs": None if shards[0].costs is None else joined("costs"),
-    }
-
-
-def connect(ray: Any, address: str | None) -> None:
-    """``ray.init(address)``, with a message that says what to do when nothing answers there.
-
-    Ray retries an address where no cluster runs for minutes; a ``host:port`` that refuses a
-    TCP connection within 5 s is reported at once instead.
-    """
-    fix = (
-        "start one with `ray start --head` (and `ray start --address HEAD_IP:6379` on the "
-        "other machines), or pass ray_address=None for a Ray on this machine alone."
-    )
-    if address not in (None, "auto", "local") and not address.startswith("ray://"):
-        host, _, port = address.rpartition(":")
-        try:
-            socket.create_connection((host or "127.0.0.1", int(port)), timeout=5.0).close()
-        except (OSError, ValueError) as error:
-            raise ConnectionError(
-                f"No Ray cluster answers at ray_address={address!r} ({error}): {fix}"
-            ) from None
-    try:
-        ray.init(address=address, include_dashboard=False, log_to_driver=False)
-    except ConnectionError as error:
-        raise ConnectionError(f"Cannot attach to a Ray cluster ({error}): {fix}") from None
 
 
 def _worker_lost(ray: Any, error: Exception) -> bool:

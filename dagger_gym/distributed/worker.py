@@ -9,27 +9,28 @@ episode numbering of the local collector, env j does in a worker what it does lo
 
 At each round the driver sends the trainer's state once (the policy with its weights, the
 round, beta's schedule...: :func:`trainer_state`); the worker collects its share of the
-round's steps and returns a :class:`Shard`. After the update, the workers run the round's
-evaluation episodes too, each a block of them. This module does not import Ray: the driver wraps
-:class:`CollectionWorker` as an actor (:mod:`dagger_gym.distributed.collector`).
+round's steps and returns a :class:`~dagger_gym.distributed.shards.Shard`. After the update,
+the workers run the round's evaluation episodes too, each a block of them. This module does not
+import Ray: the driver wraps :class:`CollectionWorker` as an actor
+(:mod:`dagger_gym.distributed.collector`).
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecTransposeImage
 
+from dagger_gym.distributed.shards import Shard
 from dagger_gym.experts import Expert
 from dagger_gym.trainers.collection import CollectedStep, RoundCollector
 from dagger_gym.trainers.evaluation import EvaluationEpisodes, RoundEvaluator
 
-__all__ = ["REPLICA_EXCLUDED", "CollectionWorker", "Shard", "trainer_state"]
+__all__ = ["REPLICA_EXCLUDED", "CollectionWorker", "trainer_state"]
 
 REPLICA_EXCLUDED = frozenset(
     {
@@ -54,7 +55,6 @@ REPLICA_EXCLUDED = frozenset(
         "_last_episode_starts",
         "round_history",
         "_online_losses",
-        "_rng",
     }
 )
 """Trainer attributes a worker does not receive: its own env, dataset and collector stand in
@@ -64,36 +64,6 @@ for the driver's; the learner, the evaluation and the logs stay with the driver.
 def trainer_state(trainer: Any) -> dict[str, Any]:
     """What a worker's replica needs of the trainer this round (its policy included)."""
     return {key: value for key, value in vars(trainer).items() if key not in REPLICA_EXCLUDED}
-
-
-@dataclass
-class Shard:
-    """One worker's part of a round, in the order it collected it.
-
-    ``step_index[r]`` is the vectorised step (within the round) of row r and ``env_index[r]``
-    its env's global index: the driver interleaves the shards by (step, env), the order in
-    which a local VecEnv of all the envs records them.
-    """
-
-    observations: Any
-    actions: np.ndarray
-    episodes: np.ndarray
-    steps: np.ndarray
-    weights: np.ndarray
-    costs: np.ndarray | None
-    step_index: np.ndarray
-    env_index: np.ndarray
-    steps_collected: int
-    expert_actions_executed: int
-    episode_counts: np.ndarray
-    """Each env's episode count at the round's end (the driver keeps it for a restart)."""
-    episode_infos: list[dict[str, Any]] = field(default_factory=list)
-    """The ``info["episode"]`` of every episode that ended (SB3's ``ep_info_buffer``)."""
-    simulated_steps: int = 0
-    """Steps spent in this round's rollouts (SEARN, AggreVaTe)."""
-
-    def __len__(self) -> int:
-        return len(self.actions)
 
 
 class CollectionWorker:

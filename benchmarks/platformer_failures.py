@@ -90,6 +90,7 @@ def train(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
     }
     if args.learner_kwargs:
         overrides["learner_kwargs"] = args.learner_kwargs
+    overrides.update(args.overrides)
     model, n_timesteps, resolved = make_run(
         args.algo,
         ENV_ID,
@@ -152,6 +153,12 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--env-kwargs", type=json.loads, default={})
     parser.add_argument("--learner-kwargs", type=json.loads, default={})
+    parser.add_argument(
+        "--overrides",
+        type=json.loads,
+        default={},
+        help='other hyperparameters over the zoo entry, as JSON: {"policy": "MlpPolicy"}',
+    )
     parser.add_argument("--deaths", type=int, default=5, help="deaths printed per seed")
     args = parser.parse_args()
     import dagger_gym  # noqa: F401  (registers the ids)

@@ -10,6 +10,12 @@ physics are exact, so equal tuples are equal futures), and keeps the ``beam_widt
 labels are a pure function of the state (no plan is carried between calls), so a cloned env
 gets the same labels, and a bounded memo of recent states skips repeated searches.
 
+Transitions are cached too (``transition_cache`` entries of ``(state, buttons) -> child``,
+emptied when full): consecutive searches start one decision apart and re-expand most of the
+same states, so about 60% of :func:`~dagger_gym.envs.platformer.physics.advance` calls are
+hits and a label costs about half as much (``benchmarks/env_speed.py``). The physics are a pure
+function of the state and the buttons on a fixed stage, so the labels are the same bits.
+
 Slack. A planner that only maximises progress acts at the last possible moment: it jumps
 from the last decision before a gap's edge and over an enemy just before contact, because
 every earlier decision ties and :data:`ACTIONS` prefers not to jump. Such labels are right but
@@ -83,6 +89,7 @@ class BeamPlanner:
         depth: Decisions looked ahead (5 = 1 s).
         beam_width: States kept per depth.
         memo_size: Recent (state, label) pairs remembered.
+        transition_cache: Simulated transitions remembered (0: none); about 200 bytes each.
         slack: Decisions the chosen action must be holdable for and still survive (0: the
             plain beam search's choice).
     """
@@ -94,6 +101,7 @@ class BeamPlanner:
         beam_width: int = 3,
         memo_size: int = 512,
         slack: int = 1,
+        transition_cache: int = 100_000,
     ) -> None:
         """Plan on ``stage``; see the class docstring."""
         if slack < 0:
@@ -105,6 +113,20 @@ class BeamPlanner:
         self.memo_size = memo_size
         self._memo: OrderedDict[State, int] = OrderedDict()
         self.nodes_expanded = 0
+        self.transition_cache = transition_cache
+        self._transitions: dict[tuple[State, int], State] = {}
+
+    def _advance(self, state: State, buttons: int) -> State:
+        """:func:`advance` on this planner's stage, through the transition cache."""
+        key = (state, buttons)
+        child = self._transitions.get(key)
+        if child is None:
+            child = advance(state, buttons, self.stage)
+            if self.transition_cache:
+                if len(self._transitions) >= self.transition_cache:
+                    self._transitions.clear()
+                self._transitions[key] = child
+        return child
 
     def act(self, state: State) -> int:
         """The expert's buttons (an int of LEFT/RIGHT/JUMP/SPEED bits) at ``state``."""
@@ -130,7 +152,7 @@ class BeamPlanner:
     def _holds(self, state: State, buttons: int) -> bool:
         """Whether ``buttons`` held for ``1 + slack`` decisions still leaves a surviving plan."""
         for _ in range(self.slack + 1):
-            state = advance(state, buttons, self.stage)
+            state = self._advance(state, buttons)
         if state[6] & DONE:
             return not state[6] & DEAD
         return self._beam(state, self.depth - 1)[1] > _DEAD_SCORE // 2
@@ -144,7 +166,7 @@ class BeamPlanner:
             children: dict[State, int] = {}
             for parent, first in beam:
                 for buttons in ACTIONS:
-                    child = advance(parent, buttons, stage)
+                    child = self._advance(parent, buttons)
                     if child not in children:
                         children[child] = buttons if first < 0 else first
             self.nodes_expanded += len(beam) * len(ACTIONS)

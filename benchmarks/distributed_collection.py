@@ -2,8 +2,8 @@
 
 Three experts, from cheap to dear: CartPole-v1's state-feedback expert (microseconds), the same
 expert made to compute for 5 ms per label (:class:`~dagger_gym.experts.CostlyExpert`, a busy
-loop), and the platformer's beam-search planner (DaggerGym/Platformer-v0, about 1.5 ms per
-label plus its simulations). Each runs with 4 envs in all, on:
+loop), and the platformer's beam-search planner (DaggerGym/Platformer-v0, about 0.5-0.9 ms
+per label). Each runs with 4 envs in all, on:
 
 - ``local``: one process, a ``DummyVecEnv`` of 4 envs (the reference of each case);
 - ``subproc``: SB3's ``SubprocVecEnv``, one process per env;

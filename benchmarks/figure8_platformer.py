@@ -17,21 +17,28 @@ zoo's entries for ``DaggerGym/Platformer-v0``:
 Every entry plays the env with ``enemy_features=True``: the reference's features plus the
 nearest enemy's bits (``benchmarks/platformer_failures.py`` measures why).
 
-Protocol, smaller than the reference's so that the figure takes about 20 minutes on 2 cores:
-``--rounds`` (20) rounds of ``--samples`` (1,500) expert labels, 30,000 per run, instead of
-20 x 5,000 (the planner's label costs about 1.5 ms, and the learner-driven rounds are the dear
-ones), ``--seeds`` (3) seeds, and the learner evaluated after every round on ``--stages``
-(20) held-out stages:
+The policy: the reference's, one linear SVM per button. ``--policy mlp`` runs the zoo's
+``@mlp`` variants instead (``@d05-mlp``, ..., an MLP of 128x128 on the same features, the same
+protocol) and writes ``docs/figure8_platformer_mlp.png``: DAgger does no better with it (D0
+3,460 against the linear 3,497, the mean of the last 5 rounds), supervised learning does
+(2,854 against 2,310), so the richer class narrows the gap the figure is about.
+
+Protocol, the reference's: ``--rounds`` (20) rounds of ``--samples`` (5,000) expert labels,
+100,000 per run, ``--seeds`` (3) seeds, 8 stages played side by side (the zoo's ``n_envs``),
+and the learner evaluated after every round on ``--stages`` (40) held-out stages:
 episode ``k`` of seed ``s`` is ``reset(seed=10_000 + s + k)``, the same stages every round and
 for every method. The expert's level is the planner's mean distance on the same stages. Runs go
 to a pool of ``--workers`` processes (2), one run per process, so the planner labels in
 parallel while every run stays bit-exact under its seed (a run never shares an env or a random
 generator with another).
 
-Prints the mean distance per round with a 95% interval over seeds (Student t), and writes the
-PNG (distance against expert labels collected, mean and 95% band, the expert as a line).
+Prints the mean distance per round with a 95% interval over seeds (Student t) and the mean of
+the last 5 rounds (a single round's 40 stages are noisy: a stage is finished or lost), and
+writes the PNG (distance against expert labels collected, mean and 95% band, the expert as a
+line).
 
-    python benchmarks/figure8_platformer.py [--rounds 20] [--samples 1500] [--seeds 0 1 2]
+    python benchmarks/figure8_platformer.py [--policy linear|mlp] [--rounds 20] [--samples 5000]
+        [--seeds 0 1 2] [--stages 40]
 """
 
 from __future__ import annotations
@@ -56,19 +63,29 @@ METHODS: dict[str, tuple[str, str | None]] = {
     "D0.5": ("dagger", "d05"),
     "D0.9": ("dagger", "d09"),
 }
+MLP = {
+    None: "mlp",
+    "d05": "d05-mlp",
+    "d09": "d09-mlp",
+    "alpha1": "alpha1-mlp",
+    "alpha0.4": "alpha0.4-mlp",
+}
+"""``--policy mlp``: each method's zoo variant with an MLP instead of the linear SVMs."""
 EVAL_SEED = 10_000
 """The trainers' evaluation seed offset: episode k of a run with seed s is reset with 10_000+s+k."""
 
 
-def run_method(job: tuple[str, int, int, int, int]) -> dict[str, Any]:
+def run_method(job: tuple[str, int, int, int, int, str]) -> dict[str, Any]:
     """One (method, seed) run; returns its per-round labels, distances and times."""
     import torch
 
     from dagger_gym.runs import make_run
 
     torch.set_num_threads(1)
-    name, seed, rounds, samples, stages = job
+    name, seed, rounds, samples, stages, policy = job
     algo, variant = METHODS[name]
+    if policy == "mlp":
+        variant = MLP[variant]
     overrides = {"steps_per_round": samples, "n_timesteps": rounds * samples}
     overrides["n_eval_episodes"] = stages
     start = time.perf_counter()
@@ -108,6 +125,7 @@ def plot(
     labels: np.ndarray,
     expert: float,
     output: Path,
+    policy: str = "linear",
 ) -> None:
     """Distance per stage against expert labels collected, mean and 95% band per method."""
     import matplotlib
@@ -123,7 +141,8 @@ def plot(
     axes.axhline(expert, color="black", linestyle=":", label="Expert (planner)")
     axes.set_xlabel("expert labels collected")
     axes.set_ylabel("average distance per stage")
-    axes.set_title("Platformer (DaggerGym/Platformer-v0), cf. reference Figure 8 (Mario)")
+    learner = "an MLP" if policy == "mlp" else "a linear SVM per button (the reference's)"
+    axes.set_title(f"Platformer, cf. reference Figure 8 (Mario): {learner}", fontsize=10)
     axes.set_ylim(bottom=0)
     axes.grid(alpha=0.3)
     axes.legend(fontsize=8, loc="lower right", ncol=2)
@@ -136,17 +155,24 @@ def plot(
 def main() -> None:
     """Run every method on every seed, print the table, write the PNG."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--policy", choices=("linear", "mlp"), default="linear", help="the zoo's SVMs or @mlp"
+    )
     parser.add_argument("--rounds", type=int, default=20)
-    parser.add_argument("--samples", type=int, default=1500, help="expert labels per round")
+    parser.add_argument("--samples", type=int, default=5000, help="expert labels per round")
     parser.add_argument("--seeds", type=int, nargs="*", default=[0, 1, 2])
-    parser.add_argument("--stages", type=int, default=20, help="held-out evaluation stages")
+    parser.add_argument("--stages", type=int, default=40, help="held-out evaluation stages")
     parser.add_argument("--methods", nargs="*", default=list(METHODS), choices=list(METHODS))
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--output", default="docs/figure8_platformer.png")
+    parser.add_argument("--output", default=None, help="default: docs/figure8_platformer*.png")
     args = parser.parse_args()
+    suffix = "" if args.policy == "linear" else "_mlp"
+    output = Path(args.output or f"docs/figure8_platformer{suffix}.png")
     tic = time.perf_counter()
     jobs = [
-        (m, s, args.rounds, args.samples, args.stages) for m in args.methods for s in args.seeds
+        (m, s, args.rounds, args.samples, args.stages, args.policy)
+        for m in args.methods
+        for s in args.seeds
     ]
     results: dict[str, list[dict[str, Any]]] = {name: [] for name in args.methods}
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
@@ -167,16 +193,22 @@ def main() -> None:
     print(
         f"\naverage distance per stage (of {gym.make(ENV_ID).unwrapped.stage_length}) on "
         f"{args.stages} held-out stages x {len(args.seeds)} seeds, mean +- 95% interval; "
-        f"{args.samples} labels per round"
+        f"{args.samples} labels per round; policy {args.policy}"
     )
-    print(f"{'method':<12}" + "".join(f"  {f'r{r} ({labels[r - 1]})':>14}" for r in shown))
+    last = min(5, args.rounds)
+    print(
+        f"{'method':<12}"
+        + "".join(f"  {f'r{r} ({labels[r - 1]})':>14}" for r in shown)
+        + f"  {f'last {last} rounds':>20}  finished"
+    )
     for name, (mean, half) in curves.items():
         cells = "".join(f"  {mean[r - 1]:7.0f} +-{half[r - 1]:4.0f}" for r in shown)
-        finished = np.mean([r["finished"][-1] for r in results[name]])
-        print(f"{name:<12}{cells}   finished {finished:.2f}")
+        tail = np.mean([r["distance"][-last:] for r in results[name]])
+        finished = np.mean([r["finished"][-last:] for r in results[name]])
+        print(f"{name:<12}{cells}  {tail:7.0f} ({tail / expert:4.0%} of expert)  {finished:.2f}")
     print(f"{'Expert':<12}  {expert:7.0f}   finished {expert_finished:.2f}")
-    plot(curves, labels, expert, Path(args.output))
-    print(f"\nwrote {args.output}; wall time {time.perf_counter() - tic:.0f} s")
+    plot(curves, labels, expert, output, args.policy)
+    print(f"\nwrote {output}; wall time {time.perf_counter() - tic:.0f} s")
 
 
 if __name__ == "__main__":

@@ -2,8 +2,8 @@
 
 Figure 8's DAgger policies (``benchmarks/figure8_platformer.py``) fall short of the planner,
 which finishes every stage. This script trains runs of a zoo entry (D0 by default: ``dagger``,
-the zoo's linear SVM per button), one per ``--seeds``, for ``--rounds`` rounds of ``--samples``
-labels, then prints for each:
+the zoo's linear SVM per button; ``--variant mlp`` for an MLP on the same features), one per
+``--seeds``, for ``--rounds`` rounds of ``--samples`` labels, then prints for each:
 
 - the learner's accuracy per button (left, right, jump, speed) on its own aggregated dataset D
   (the online loss it could not drive to zero), and its recall of the expert's jump presses;
@@ -13,9 +13,10 @@ labels, then prints for each:
   disagreed on the jump button in the last 3 decisions, and the last 6 (learner, expert)
   button ints (bits: 1 left, 2 right, 4 jump, 8 speed; 10 = right+speed, 14 = right+speed+jump).
 
-Measured (``--seeds 0 1 2 3``, ``--env-kwargs`` as in the table, 10 rounds of 1,500 labels,
-40 stages; about a minute per seed on one core). A single seed says little: two seeds of the
-same setting differ by up to 800 units.
+Measured with the reference's class (``--overrides '{"n_envs": 1}'``, one stage at a time), 10
+rounds of 1,500 labels, ``--seeds 0 1 2 3``, ``--env-kwargs`` as in the table, 40 stages; about
+a minute per seed on one core. A single seed says little: two seeds of the same setting differ
+by up to 800 units.
 
 | setting | mean distance (4 seeds) | finished / 40 | jump right on D |
 | --- | --- | --- | --- |
@@ -38,6 +39,25 @@ over 4 seeds, so the zoo turns them on for every method. Also tried with the ref
 features, one seed each (within the seeds' spread): 4,000 gradient steps a round (2,868
 against 2,827), the reference's 22x22 grid (2,501), an expert with two decisions of slack
 (``planner_slack=2``: 2,502).
+
+The policy class, then (``enemy_features=True``, seeds 0 and 1, 40 stages, one env per run):
+
+| policy, labels | mean distance | finished / 40 | jump right on D |
+| --- | --- | --- | --- |
+| linear SVMs, 10 x 1,500 | 3,371 | 23.0 | 0.975-0.978 |
+| MLP 256x256, 10 x 1,500 | 3,345 | 26.5 | 0.991-0.993 |
+| linear SVMs, 20 x 5,000 (the reference's protocol) | 3,304 | 23.5 | 0.959-0.963 |
+| MLP 256x256, 20 x 5,000 (seed 0) | 3,824 | 33 | 0.986 |
+
+(The MLP rows: ``--variant mlp --overrides '{"n_envs": 1, "policy_kwargs": {"net_arch": [256,
+256]}, "learning_rate": 0.001, "learner_kwargs": {"gradient_steps": 1000, "batch_size":
+256}}'``, with ``--rounds 20 --samples 5000`` for the reference's protocol.) At 15,000 labels
+the classes tie. With more data the linear SVMs fit D worse (the jump button from 97.8% to
+96%), as DAgger's guarantee allows (a good policy or a high training error, reference §4.1),
+while the MLP keeps fitting it. On Figure 8's protocol (3 seeds, 40 stages, 8 stages side by
+side) the two classes end level for DAgger (D0 3,497 linear, 3,460 MLP, last 5 rounds) and the
+MLP helps supervised learning more (2,310 to 2,854), so the zoo keeps the reference's class and
+offers the MLP as ``@mlp``.
 
     python benchmarks/platformer_failures.py [--algo dagger] [--rounds 10] [--samples 1500]
         [--stages 40] [--seeds 0 1 2 3] [--env-kwargs '{"grid_size": 22}']

@@ -267,6 +267,24 @@ def test_planner_finishes_short_easy_stages():
         assert info["task_metrics"] == {"distance": 640.0, "finished": 1.0}
 
 
+def test_transition_cache_changes_no_label_and_stays_bounded():
+    stage = generate_stage(7, 2)
+    cached, plain = BeamPlanner(stage, transition_cache=500), BeamPlanner(stage, transition_cache=0)
+    rng = np.random.default_rng(0)
+    state, labels = initial_state(stage), []
+    for _ in range(150):  # the planner's own moves, with a random one in three as a learner's
+        buttons = cached.act(state)
+        labels.append((buttons, plain.act(state)))
+        assert len(cached._transitions) <= 500
+        state = advance(state, int(rng.integers(16)) if rng.random() < 0.3 else buttons, stage)
+        if state[6] & DONE:
+            break
+    assert len(labels) > 40 and all(a == b for a, b in labels)
+    assert not plain._transitions, "transition_cache=0 keeps no transitions"
+    with pytest.raises(ValueError, match="transition_cache"):
+        BeamPlanner(stage, transition_cache=-1)
+
+
 def test_stages_depend_on_seed_and_difficulty():
     easy, hard = generate_stage(4, 1), generate_stage(4, 3)
     assert easy.goal_x == 250 * TILE, "the default stage's goal is 4,000 units (250 tiles) away"

@@ -76,17 +76,26 @@ DaggerGym/Highway-v0:
   n_eval_episodes: 5
   learner_kwargs: {gradient_steps: 500}
 
-# Platformer (reference Figure 8, "Supervised"): the expert plays; one linear SVM per button.
-DaggerGym/Platformer-v0:
+# Platformer (reference Figure 8, "Supervised"): the expert plays; one linear SVM per button;
+# @mlp: the MLP of zoo/dagger.yml's @mlp.
+DaggerGym/Platformer-v0: &platformer
   env_kwargs: {enemy_features: true}
+  n_envs: 8
   policy: LinearPolicy
   policy_kwargs: {loss: hinge, l2: 1.0e-4}
   learning_rate: 0.005
   steps_per_round: 5000
   n_timesteps: 100000
-  n_eval_episodes: 20         # held-out stages, the same every round
+  n_eval_episodes: 40         # held-out stages, the same every round
   return_best: false
   learner_kwargs: {gradient_steps: 1000, batch_size: 256}   # warm-started FTL
+
+DaggerGym/Platformer-v0@mlp:
+  <<: *platformer
+  policy: MlpPolicy
+  policy_kwargs: {net_arch: [128, 128]}
+  learning_rate: 0.003
+  learner_kwargs: {gradient_steps: 300, batch_size: 256}
 
 # Kart (reference Figure 7, "Supervised"): the expert drives; a ridge regression on the pixels
 # of the 25x19 image (lambda 1e-3, as the reference), refitted exactly on every lap so far.

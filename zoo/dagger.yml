@@ -78,43 +78,45 @@ DaggerGym/Highway-v0:
   learner_kwargs: {gradient_steps: 500}
 
 # Platformer (reference Figure 8, Super Mario Bros): one linear SVM per button (hinge, lambda
-# 1e-4, trained by minibatch gradient steps as the reference's SGD); 20 rounds of 5,000 samples.
-# D0 (beta_i = 0^(i-1), the indicator) here; D0.5 and D0.9 are the variants @d05 and @d09.
-DaggerGym/Platformer-v0:
+# 1e-4, trained by minibatch gradient steps as the reference's SGD); 20 rounds of 5,000 samples
+# as the reference, 8 stages side by side. D0 (beta_i = 0^(i-1), the indicator) here; D0.5 and
+# D0.9 are @d05 and @d09. @mlp, @d05-mlp, @d09-mlp fit an MLP (128x128) on the same features
+# instead (benchmarks/figure8_platformer.py --policy mlp: no better for DAgger, better for BC).
+DaggerGym/Platformer-v0: &platformer
   env_kwargs: {enemy_features: true}
+  n_envs: 8                   # 8 stages side by side: one forward pass per step of all of them
   policy: LinearPolicy
   policy_kwargs: {loss: hinge, l2: 1.0e-4}
   learning_rate: 0.005
   steps_per_round: 5000
   n_timesteps: 100000
   beta_schedule: indicator
-  n_eval_episodes: 20         # held-out stages, the same every round
+  n_eval_episodes: 40         # held-out stages, the same every round
   return_best: false
   learner_kwargs: {gradient_steps: 1000, batch_size: 256}   # warm-started FTL
 
 DaggerGym/Platformer-v0@d05:
-  env_kwargs: {enemy_features: true}
-  policy: LinearPolicy
-  policy_kwargs: {loss: hinge, l2: 1.0e-4}
-  learning_rate: 0.005
-  steps_per_round: 5000
-  n_timesteps: 100000
+  <<: *platformer
   beta_schedule: "exponential:0.5"
-  n_eval_episodes: 20
-  return_best: false
-  learner_kwargs: {gradient_steps: 1000, batch_size: 256}
 
 DaggerGym/Platformer-v0@d09:
-  env_kwargs: {enemy_features: true}
-  policy: LinearPolicy
-  policy_kwargs: {loss: hinge, l2: 1.0e-4}
-  learning_rate: 0.005
-  steps_per_round: 5000
-  n_timesteps: 100000
+  <<: *platformer
   beta_schedule: "exponential:0.9"
-  n_eval_episodes: 20
-  return_best: false
-  learner_kwargs: {gradient_steps: 1000, batch_size: 256}
+
+DaggerGym/Platformer-v0@mlp: &platformer-mlp
+  <<: *platformer
+  policy: MlpPolicy
+  policy_kwargs: {net_arch: [128, 128]}
+  learning_rate: 0.003
+  learner_kwargs: {gradient_steps: 300, batch_size: 256}
+
+DaggerGym/Platformer-v0@d05-mlp:
+  <<: *platformer-mlp
+  beta_schedule: "exponential:0.5"
+
+DaggerGym/Platformer-v0@d09-mlp:
+  <<: *platformer-mlp
+  beta_schedule: "exponential:0.9"
 
 # Kart (reference Figure 7, "DAgger"): beta_i = I(i = 1); a ridge regression on the pixels of
 # the 25x19 image (lambda 1e-3), refitted exactly on the aggregated laps; a round is a lap.

@@ -90,44 +90,42 @@ DaggerGym/Handwriting-v0@alpha0.1:
 # discrete_buttons=True gives the 8 button combinations the planner searches. The cheap costs
 # (0 for the expert's combination, 1 for the others): rollouts would call the planner at every
 # simulated step (8 actions x 21 steps per sampled state, ~1-3 ms a label), far over budget.
-DaggerGym/Platformer-v0:
+# One linear SVM per button combination; @mlp (alpha 0.4) and @alpha1-mlp: the MLP of
+# zoo/dagger.yml's @mlp.
+DaggerGym/Platformer-v0: &platformer
+  env_kwargs: {discrete_buttons: true, enemy_features: true}
+  n_envs: 8
   policy: LinearPolicy
   policy_kwargs: {loss: hinge, l2: 1.0e-4}
   learning_rate: 0.005
-  env_kwargs: {discrete_buttons: true, enemy_features: true}
   steps_per_round: 5000
   n_timesteps: 100000
   alpha: 0.4
   cost_estimate: expert
-  n_eval_episodes: 20
+  n_eval_episodes: 40
   return_best: false
   learner_kwargs: {gradient_steps: 1000, batch_size: 256}
 
 DaggerGym/Platformer-v0@alpha1:
-  policy: LinearPolicy
-  policy_kwargs: {loss: hinge, l2: 1.0e-4}
-  learning_rate: 0.005
-  env_kwargs: {discrete_buttons: true, enemy_features: true}
-  steps_per_round: 5000
-  n_timesteps: 100000
+  <<: *platformer
   alpha: 1.0
-  cost_estimate: expert
-  n_eval_episodes: 20
-  return_best: false
-  learner_kwargs: {gradient_steps: 1000, batch_size: 256}
 
 DaggerGym/Platformer-v0@alpha0.4:
-  policy: LinearPolicy
-  policy_kwargs: {loss: hinge, l2: 1.0e-4}
-  learning_rate: 0.005
-  env_kwargs: {discrete_buttons: true, enemy_features: true}
-  steps_per_round: 5000
-  n_timesteps: 100000
-  alpha: 0.4
-  cost_estimate: expert
-  n_eval_episodes: 20
-  return_best: false
-  learner_kwargs: {gradient_steps: 1000, batch_size: 256}
+  <<: *platformer
+
+DaggerGym/Platformer-v0@mlp: &platformer-mlp
+  <<: *platformer
+  policy: MlpPolicy
+  policy_kwargs: {net_arch: [128, 128]}
+  learning_rate: 0.003
+  learner_kwargs: {gradient_steps: 300, batch_size: 256}
+
+DaggerGym/Platformer-v0@alpha1-mlp:
+  <<: *platformer-mlp
+  alpha: 1.0
+
+DaggerGym/Platformer-v0@alpha0.4-mlp:
+  <<: *platformer-mlp
 
 # Kart: SEARN needs Discrete actions, so the steering is 7 values in [-1, 1]; a ridge
 # classifier on the pixels (lambda 1e-3) per round, on the expert's 0/1 costs (rollout costs

@@ -40,17 +40,26 @@ DaggerGym/Handwriting-v0:
   learner_kwargs: {gradient_steps: 2000, batch_size: 256}   # fitted on each round's data
 
 # Platformer (reference Figure 8: SMILe alpha 0.1); each new policy fitted on its round's data.
-DaggerGym/Platformer-v0:
+# @mlp: the MLP of zoo/dagger.yml's @mlp.
+DaggerGym/Platformer-v0: &platformer
   env_kwargs: {enemy_features: true}
+  n_envs: 8
   policy: LinearPolicy
   policy_kwargs: {loss: hinge, l2: 1.0e-4}
   learning_rate: 0.005
   steps_per_round: 5000
   n_timesteps: 100000
   alpha: 0.1
-  n_eval_episodes: 20
+  n_eval_episodes: 40
   return_best: false
   learner_kwargs: {gradient_steps: 1000, batch_size: 256}
+
+DaggerGym/Platformer-v0@mlp:
+  <<: *platformer
+  policy: MlpPolicy
+  policy_kwargs: {net_arch: [128, 128]}
+  learning_rate: 0.003
+  learner_kwargs: {gradient_steps: 300, batch_size: 256}
 
 # Kart (reference Figure 7, "SMILe alpha 0.1"): each round's ridge regression on the pixels
 # (lambda 1e-3) is fitted exactly on that round's lap alone, then mixed in.

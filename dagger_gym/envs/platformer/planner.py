@@ -106,6 +106,10 @@ class BeamPlanner:
         """Plan on ``stage``; see the class docstring."""
         if slack < 0:
             raise ValueError(f"slack must be an integer >= 0, got {slack!r}.")
+        if transition_cache < 0:
+            raise ValueError(
+                f"transition_cache must be an integer >= 0 (0: no cache), got {transition_cache!r}."
+            )
         self.stage = stage
         self.depth = depth
         self.beam_width = beam_width

@@ -63,14 +63,6 @@ METHODS: dict[str, tuple[str, str | None]] = {
     "D0.5": ("dagger", "d05"),
     "D0.9": ("dagger", "d09"),
 }
-MLP = {
-    None: "mlp",
-    "d05": "d05-mlp",
-    "d09": "d09-mlp",
-    "alpha1": "alpha1-mlp",
-    "alpha0.4": "alpha0.4-mlp",
-}
-"""``--policy mlp``: each method's zoo variant with an MLP instead of the linear SVMs."""
 EVAL_SEED = 10_000
 """The trainers' evaluation seed offset: episode k of a run with seed s is reset with 10_000+s+k."""
 
@@ -84,8 +76,8 @@ def run_method(job: tuple[str, int, int, int, int, str]) -> dict[str, Any]:
     torch.set_num_threads(1)
     name, seed, rounds, samples, stages, policy = job
     algo, variant = METHODS[name]
-    if policy == "mlp":
-        variant = MLP[variant]
+    if policy == "mlp":  # the zoo's MLP variant of each entry: @mlp, @d05-mlp, @alpha1-mlp, ...
+        variant = f"{variant}-mlp" if variant else "mlp"
     overrides = {"steps_per_round": samples, "n_timesteps": rounds * samples}
     overrides["n_eval_episodes"] = stages
     start = time.perf_counter()

@@ -13,8 +13,10 @@ gets the same labels, and a bounded memo of recent states skips repeated searche
 Transitions are cached too (``transition_cache`` entries of ``(state, buttons) -> child``,
 emptied when full): consecutive searches start one decision apart and re-expand most of the
 same states, so about 60% of :func:`~dagger_gym.envs.platformer.physics.advance` calls are
-hits and a label costs about half as much (``benchmarks/env_speed.py``). The physics are a pure
-function of the state and the buttons on a fixed stage, so the labels are the same bits.
+hits, and a label costs about half as much (1.8x on recorded runs; with the physics' one-loop
+tick, 3.1x where the planner drives and 1.5x at a random policy's states,
+``benchmarks/platformer_speed.py``). The physics are a pure function of the state and the
+buttons on a fixed stage, so the labels are the same bits.
 
 Slack. A planner that only maximises progress acts at the last possible moment: it jumps
 from the last decision before a gap's edge and over an enemy just before contact, because

@@ -27,7 +27,7 @@ import numpy as np
 import torch
 
 from dagger_gym.trainers import BC, DAgger
-from dagger_gym.trainers.evaluation import RoundEvaluator
+from dagger_gym.trainers.loop.evaluation import RoundEvaluator
 
 
 @contextlib.contextmanager

@@ -41,9 +41,9 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import SubprocVecEnv
 
 import dagger_gym  # noqa: F401  (registers the tasks)
-from dagger_gym.distributed import Shard, merge_shards
 from dagger_gym.experts import CostlyExpert, expert_for
 from dagger_gym.trainers import DAgger
+from dagger_gym.trainers.collectors.ray import Shard, merge_shards
 
 N_ENVS = 4
 

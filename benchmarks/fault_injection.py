@@ -42,7 +42,7 @@ import torch
 
 from dagger_gym.data import AggregatedDataset
 from dagger_gym.trainers import DAgger
-from dagger_gym.trainers.checkpoint import NothingToResumeError
+from dagger_gym.trainers.files.checkpoint import NothingToResumeError
 
 STEPS_PER_ROUND = 200
 ENV_ID = "CartPole-v1"
@@ -83,7 +83,7 @@ def _marked(function: Any, phase: str) -> Any:
 
 def _instrument() -> None:
     """Announce each phase of a round; the dataset write is followed by the model write."""
-    import dagger_gym.trainers.base as base
+    import dagger_gym.trainers.imitation.base as base
 
     for name, phase in (
         ("_collect_round", "collect"),

@@ -23,7 +23,7 @@ import numpy as np
 
 from dagger_gym.control.mdp import policy_average_cost
 from dagger_gym.envs.mdp import registration
-from dagger_gym.trainers.optimistic import OptimisticSysID
+from dagger_gym.trainers.sysid.optimistic import OptimisticSysID
 
 registration.register()
 

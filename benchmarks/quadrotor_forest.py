@@ -106,7 +106,7 @@ def run_method(name: str, seed: int, args: dict[str, Any]) -> dict[str, Any]:
 
     from dagger_gym.envs.quadrotor import registration
     from dagger_gym.trainers import BC, DAgger
-    from dagger_gym.trainers.evaluation import RoundEvaluator
+    from dagger_gym.trainers.loop.evaluation import RoundEvaluator
 
     torch.set_num_threads(1)
     registration.register()

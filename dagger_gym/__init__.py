@@ -24,9 +24,9 @@ class _SourceTreeFinder(MetaPathFinder):
     A wheel holds them inside ``dagger_gym/`` and an editable install maps them with its own
     finder, but Python started in the checkout root imports the bare ``dagger_gym/`` folder
     (the working directory comes first on ``sys.path``), which has no such sub-folders: the
-    README's first example would fail right there (DESIGN §2). Only these three names are
-    mapped, so nothing else of the checkout (``tests``, ``benchmarks``) joins the namespace;
-    their submodules follow from each package's ``__path__`` as usual.
+    README's first example would fail right there (docs/architecture.md, "Layout"). Only these three
+    names are mapped, so nothing else of the checkout (``tests``, ``benchmarks``) joins the
+    namespace; their submodules follow from each package's ``__path__`` as usual.
     """
 
     def __init__(self, root: Path) -> None:

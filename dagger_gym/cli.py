@@ -130,7 +130,9 @@ def train(args: argparse.Namespace) -> Path:
     model.save(run_dir / "model.zip")
     model.save_dataset(run_dir / "dataset.npz")
     metric = (
-        "eval/char_accuracy" if _has_column(run_dir, "eval/char_accuracy") else "eval/mean_reward"
+        "eval/char_accuracy"
+        if _has_column(run_dir, "eval/char_accuracy")
+        else model.learning_curve_metric
     )
     plot_runs([run_dir], run_dir / "learning_curve.png", metric, names=[args.algo], title=args.env)
     print(f"Run written to {run_dir}")

@@ -14,7 +14,7 @@ from pathlib import Path
 __all__ = ["plot_runs", "read_progress"]
 
 LABELS_KEY = "dagger/expert_labels"
-DATA_KEYS = (LABELS_KEY, "sysid/transitions")
+DATA_KEYS = (LABELS_KEY, "sysid/transitions", "time/total_timesteps")
 """The x columns, the first present is used: expert labels, or a system-identification run's
 transitions collected (reference Figure 19)."""
 

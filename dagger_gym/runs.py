@@ -203,8 +203,9 @@ def make_run(
         message = f"env_kwargs={env_kwargs!r} of {where} do not fit {env_id}: {error}"
         raise RunError(message) from error
     try:
+        leading = (policy, env) if trainer.takes_policy else (env,)
         model = trainer(
-            policy, env, expert=expert, seed=seed, verbose=verbose, **params, **trainer_kwargs
+            *leading, expert=expert, seed=seed, verbose=verbose, **params, **trainer_kwargs
         )
     except (TypeError, ValueError) as error:
         # The constructor's own checks (types, ranges) are the authority; say which keys they hit.
@@ -244,6 +245,6 @@ def _constructor_message(
 def _make_training_env(
     trainer: Any, env_id: str, n_envs: int, env_kwargs: dict[str, Any], expert: Any = None
 ) -> tuple[Any, Any]:
-    from dagger_gym.trainers.training_env import prepare_training_env
+    from dagger_gym.trainers.imitation.training_env import prepare_training_env
 
     return prepare_training_env(env_id, expert, trainer.wrap_training_env, n_envs, env_kwargs)

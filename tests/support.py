@@ -11,6 +11,42 @@ import gymnasium as gym
 import numpy as np
 
 
+def task_ids() -> list[str]:
+    """Every registered dagger-gym task id, sorted: what the registry-wide tests run on.
+
+    A new family's ids come from its ``registration`` module (``dagger_gym.envs.FAMILIES``), so
+    no test lists them.
+    """
+    import dagger_gym  # noqa: F401  (registers the ids)
+
+    return sorted(env_id for env_id in gym.registry if env_id.startswith("DaggerGym/"))
+
+
+def smoke_test_kwargs(env_id: str) -> dict[str, Any]:
+    """The arguments the env class of ``env_id`` declares for short episodes without data.
+
+    Raises:
+        AssertionError: Naming the class attribute a new task must declare.
+    """
+    from gymnasium.envs.registration import load_env_creator
+
+    import dagger_gym  # noqa: F401  (registers the ids)
+
+    env_class = load_env_creator(gym.spec(env_id).entry_point)
+    kwargs = getattr(env_class, "smoke_test_kwargs", None)
+    assert isinstance(kwargs, dict), (
+        f"{env_id}: {env_class.__qualname__} declares no `smoke_test_kwargs` class attribute "
+        "(a dict of constructor arguments that give short episodes and need no external data, "
+        "{} if the defaults do; see docs/adding-a-task.md)."
+    )
+    return dict(kwargs)
+
+
+def make_task(env_id: str, **kwargs: Any) -> gym.Env:
+    """``gymnasium.make(env_id)`` with the env's smoke-test arguments (``kwargs`` over them)."""
+    return gym.make(env_id, **{**smoke_test_kwargs(env_id), **kwargs})
+
+
 class RecordActions(gym.Wrapper):
     """Records every action the env executes (to compare with labels and the learner)."""
 

@@ -1,4 +1,4 @@
-"""Collection on Ray (dagger_gym.distributed): same datasets as local, faults survived.
+"""Collection on Ray (dagger_gym.trainers.collectors.ray): same datasets as local, faults survived.
 
 Every test runs on one simulated multi-node cluster (``ray.cluster_utils.Cluster``: a head
 with no CPUs, so that workers land on the worker nodes, and three nodes of one CPU each),
@@ -24,10 +24,10 @@ import torch
 from ray.cluster_utils import Cluster
 from support import signal_after, wait_for_file
 
-from dagger_gym.distributed import CollectionFailed, RayCollector
-from dagger_gym.distributed.cluster import connect
 from dagger_gym.experts import CostlyExpert, expert_for
 from dagger_gym.trainers import SEARN, AggreVaTe, DAgger, DAggerSysID, ForwardTraining
+from dagger_gym.trainers.collectors.ray import CollectionFailed, RayCollector
+from dagger_gym.trainers.collectors.ray.cluster import connect
 
 TIMEOUT = {"timeout": 120.0}
 """No shard may take longer: a hung test fails instead of waiting forever."""

@@ -1,4 +1,9 @@
-"""Every registered dagger-gym env: the API checkers, an expert, and state cloning (DESIGN §5)."""
+"""Every registered dagger-gym env: the API checkers, an expert, state cloning, task metrics.
+
+These are the conventions every task follows (``docs/adding-a-task.md``). The ids come from the
+registry and each env's arguments from its class (``smoke_test_kwargs``), so a new task is
+tested here without editing this file.
+"""
 
 from __future__ import annotations
 
@@ -9,38 +14,32 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gymnasium_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
-from support import assert_same
+from support import assert_same, make_task, task_ids
 
-import dagger_gym  # noqa: F401  (registers the ids)
-from dagger_gym.envs.cloning import SupportsStateCloning
+from dagger_gym.envs import FAMILIES
+from dagger_gym.envs.cloning import GENERATOR_KEY, SupportsStateCloning
+from dagger_gym.info_keys import TASK_METRICS_KEY
 
-# Arguments that make each env runnable without external data; a new env must be added here.
-TEST_KWARGS = {
-    "DaggerGym/FetchPickAndPlace-v0": {},
-    "DaggerGym/FetchPush-v0": {},
-    "DaggerGym/FetchReach-v0": {},
-    "DaggerGym/GridWorld-v0": {},
-    "DaggerGym/Handwriting-v0": {"synthetic": True},
-    "DaggerGym/HelicopterFunnel-v0": {},
-    "DaggerGym/HelicopterHover-v0": {},
-    "DaggerGym/Highway-v0": {},
-    "DaggerGym/Kart-v0": {},
-    "DaggerGym/Platformer-v0": {"stage_length": 640},
-    "DaggerGym/QuadrotorForest-v0": {},
-    "DaggerGym/QuadrotorHover-v0": {},
-    "DaggerGym/QuadrotorWaypoints-v0": {},
-    "DaggerGym/RiverSwim-v0": {},
-}
-IDS = sorted(i for i in gym.registry if i.startswith("DaggerGym/"))
+IDS = task_ids()
 
 
-def test_every_registered_env_is_covered():
-    assert IDS and set(IDS) == set(TEST_KWARGS), "add the new env's test arguments to TEST_KWARGS"
+def test_every_family_registers_ids():
+    families = {gym.spec(env_id).entry_point.split(".")[2] for env_id in IDS}
+    assert families == set(FAMILIES), "each family of dagger_gym.envs.FAMILIES registers its ids"
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_the_entry_point_lies_in_a_listed_family(env_id):
+    module = gym.spec(env_id).entry_point.split(":")[0].split(".")
+    assert module[:2] == ["dagger_gym", "envs"] and module[2] in FAMILIES, (
+        f"{env_id}'s entry point {gym.spec(env_id).entry_point} is not in a family of "
+        "dagger_gym.envs.FAMILIES: add the family there."
+    )
 
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_env_conforms(env_id):
-    env = gym.make(env_id, **TEST_KWARGS[env_id])
+    env = make_task(env_id)
     gymnasium_check_env(env.unwrapped, skip_render_check=True)
     sb3_check_env(env.unwrapped, warn=False)
     assert isinstance(env.unwrapped, SupportsStateCloning)
@@ -51,10 +50,14 @@ def test_env_conforms(env_id):
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_restoring_a_state_replays_the_same_future(env_id):
-    env = gym.make(env_id, **TEST_KWARGS[env_id])
+    env = make_task(env_id)
     env.reset(seed=3)
     env.step(env.action_space.sample())
     state = env.unwrapped.get_state()
+    assert isinstance(state, dict) and GENERATOR_KEY in state, (
+        f"{env_id}: get_state() returns a dict holding the random generator's state under "
+        f"dagger_gym.envs.cloning.GENERATOR_KEY ({GENERATOR_KEY!r})."
+    )
     actions = [env.action_space.sample() for _ in range(5)]
 
     def replay():
@@ -69,3 +72,34 @@ def test_restoring_a_state_replays_the_same_future(env_id):
     first = replay()
     env.unwrapped.set_state(state)
     assert_same(first, replay())
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, (bool, int, float, np.bool_, np.number))
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_task_metrics_arrive_at_the_episode_end_only(env_id):
+    env = make_task(env_id)
+    keys = getattr(env.unwrapped, "task_metric_keys", None)
+    assert isinstance(keys, tuple), (
+        f"{env_id}: {type(env.unwrapped).__qualname__} declares no `task_metric_keys` (a tuple "
+        f"of the keys of info[{TASK_METRICS_KEY!r}] at an episode's end; see "
+        "docs/adding-a-task.md)."
+    )
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    limit = env.spec.max_episode_steps or 10_000
+    for _ in range(limit):
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        if terminated or truncated:
+            break
+        assert TASK_METRICS_KEY not in info, f"{env_id}: task metrics before the episode's end"
+    else:
+        pytest.fail(f"{env_id}: no episode end within {limit} random steps")
+    if not keys:
+        assert TASK_METRICS_KEY not in info
+        return
+    metrics = info[TASK_METRICS_KEY]
+    assert sorted(metrics) == sorted(keys), f"{env_id}: {sorted(metrics)} != task_metric_keys"
+    assert all(_is_number(value) for value in metrics.values()), metrics

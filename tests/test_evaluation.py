@@ -12,7 +12,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.vec_env import VecNormalize
 
 from dagger_gym.policies import MixturePolicy, NonStationaryPolicy
-from dagger_gym.trainers.evaluation import RoundEvaluator
+from dagger_gym.trainers.loop.evaluation import RoundEvaluator
 
 SEED = 123
 

@@ -21,7 +21,7 @@ from dagger_gym.experts import (
     register_expert,
     shipped_experts,
 )
-from dagger_gym.trainers.labels import ExpertLabeller
+from dagger_gym.trainers.collectors.labels import ExpertLabeller
 from dagger_gym.wrappers import EXPERT_ACTION_KEY, EXPERT_ERROR_KEY, QueryExpert
 
 BOX = gym.spaces.Box(-2.0, 2.0, (1,), np.float32)

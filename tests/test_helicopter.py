@@ -32,6 +32,12 @@ def _rollout(env: gym.Env, perturbations: np.ndarray) -> list:
 
 
 @pytest.mark.parametrize("env_id", IDS)
+def test_the_registered_horizon_is_the_envs_own(env_id):
+    env = gym.make(env_id)
+    assert env.spec.max_episode_steps == env.unwrapped.horizon
+
+
+@pytest.mark.parametrize("env_id", IDS)
 @pytest.mark.parametrize("delay", [0, 2])
 def test_env_passes_the_gymnasium_and_sb3_checkers(env_id, delay):
     env = gym.make(env_id, delay=delay).unwrapped

@@ -37,6 +37,12 @@ def test_passes_the_gymnasium_and_sb3_checkers():
     assert ACTIONS == {"LANE_LEFT": 0, "IDLE": 1, "LANE_RIGHT": 2, "FASTER": 3, "SLOWER": 4}
 
 
+def test_the_registered_horizon_is_the_envs_own():
+    env = gym.make(ENV_ID)
+    config = env.unwrapped._sim.config
+    assert env.spec.max_episode_steps == config["duration"] * config["policy_frequency"] == 30
+
+
 def test_a_seed_decides_the_episode():
     actions = np.random.default_rng(0).integers(5, size=12).tolist()
     first = rollout(gym.make(ENV_ID), actions, seed=5)

@@ -24,7 +24,7 @@ from dagger_gym.experts import (
     ScriptedKeySource,
 )
 from dagger_gym.trainers import ALGOS, HGDAgger
-from dagger_gym.trainers.hg_dagger import action_discrepancy
+from dagger_gym.trainers.algorithms.hg_dagger import action_discrepancy
 from dagger_gym.wrappers import QueryExpert
 
 pytest.importorskip("pygame")

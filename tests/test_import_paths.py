@@ -1,8 +1,9 @@
 """Every import path of the package works: checkout root, another folder, editable, wheel.
 
 The distribution maps the outer folders ``trainers/``, ``wrappers/`` and ``zoo/`` into the
-``dagger_gym`` namespace (DESIGN §2). Each case runs the README's imports in a fresh interpreter
-and checks where every module came from, so a case cannot pass on another install's files.
+``dagger_gym`` namespace (docs/architecture.md, "Layout"). Each case runs the README's imports in a
+fresh interpreter and checks where every module came from, so a case cannot pass on another
+install's files.
 """
 
 from __future__ import annotations

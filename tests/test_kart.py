@@ -50,6 +50,35 @@ def test_checkers_pass():
     assert obs.shape == (19, 25, 3) and obs.dtype == np.uint8  # (height, width, channels)
 
 
+def test_the_registered_horizon_is_the_envs_own():
+    env = gym.make(KART)
+    assert env.spec.max_episode_steps == env.unwrapped.race.config.max_steps == 2000
+    venv = gym.make_vec(KART, num_envs=2, vectorization_mode="vector_entry_point")
+    assert venv.unwrapped.max_episode_steps == 2000
+    assert KartVecEnv(venv.unwrapped).get_attr("spec")[0].max_episode_steps == 2000
+
+
+def test_make_vec_applies_the_time_limit_as_make_does():
+    limit = {"max_episode_steps": 10, "max_steps": 40}
+    venv = gym.make_vec(KART, num_envs=2, vectorization_mode="vector_entry_point", **limit)
+    singles = [gym.make(KART, **limit) for _ in range(2)]
+    observations, _ = venv.reset(seed=5)
+    for i, env in enumerate(singles):
+        np.testing.assert_array_equal(env.reset(seed=5 + i)[0], observations[i])
+    for step in range(12):
+        actions = np.stack([env.unwrapped.expert_action() for env in singles])
+        observations, rewards, terminated, truncated, _ = venv.step(actions)
+        for i, env in enumerate(singles):
+            obs, reward, term, trunc, _ = env.step(actions[i])
+            assert (reward, term, trunc) == (rewards[i], terminated[i], truncated[i])
+            assert trunc == (step == 9)
+            if term or trunc:
+                obs, _ = env.reset()
+            np.testing.assert_array_equal(obs, observations[i])
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        KartVectorEnv(2, max_episode_steps=0)
+
+
 def test_image_size_and_grayscale_arguments():
     env = KartEnv(image_size=(32, 24), grayscale=True)
     obs, _ = env.reset(seed=0)

@@ -24,7 +24,8 @@ from dagger_gym.control.mdp import (
 )
 from dagger_gym.envs.mdp import GridWorldEnv, RiverSwimEnv, registration
 from dagger_gym.envs.mdp.riverswim import RIGHT
-from dagger_gym.trainers.optimistic import OptimisticSysID, l1_confidence_radius
+from dagger_gym.trainers.loop.round_log import TIME_KEYS
+from dagger_gym.trainers.sysid.optimistic import OptimisticSysID, l1_confidence_radius
 
 registration.register()
 IDS = ("DaggerGym/RiverSwim-v0", "DaggerGym/GridWorld-v0")
@@ -321,7 +322,12 @@ def test_optimistic_sysid_is_deterministic_and_predicts_like_sb3():
         return OptimisticSysID("DaggerGym/GridWorld-v0", replan="episode", seed=2).learn(3_000)
 
     first, second = run(), run()
-    assert first.round_history == second.round_history
+
+    def untimed(history):  # every trainer's rounds log their wall-clock times too
+        return [{k: v for k, v in row.items() if k not in TIME_KEYS} for row in history]
+
+    assert untimed(first.round_history) == untimed(second.round_history)
+    assert len(first.round_history) > 1
     assert first.visited == second.visited
     actions, state = first.predict(np.array([0, 5]))
     np.testing.assert_array_equal(actions, first.policy[[0, 5]])

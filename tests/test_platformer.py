@@ -68,6 +68,11 @@ def test_env_passes_the_gymnasium_and_sb3_checkers():
     assert env.action_space == gym.spaces.MultiBinary(4)
 
 
+def test_the_registered_horizon_is_the_envs_own():
+    env = gym.make(ENV_ID)
+    assert env.spec.max_episode_steps == env.unwrapped.max_steps == 300
+
+
 def test_same_seed_same_stages_and_trajectories():
     def trajectory(seed: int):
         env = gym.make(ENV_ID, **SHORT)

@@ -39,6 +39,12 @@ def test_passes_the_gymnasium_and_sb3_checkers(env_id):
     assert isinstance(env.unwrapped, SupportsStateCloning)
 
 
+@pytest.mark.parametrize("env_id", IDS)
+def test_the_registered_horizon_is_the_envs_own(env_id):
+    env = gym.make(env_id)
+    assert env.spec.max_episode_steps == env.unwrapped.max_steps
+
+
 def test_the_spaces_are_the_documented_ones():
     forest = gym.make(FOREST, n_rays=16)
     assert forest.action_space == gym.spaces.Box(-1, 1, (1,), np.float32)

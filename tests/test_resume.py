@@ -17,7 +17,7 @@ from dagger_gym.trainers import (
     ForwardTraining,
     SMILe,
 )
-from dagger_gym.trainers.checkpoint import NothingToResumeError
+from dagger_gym.trainers.files.checkpoint import NothingToResumeError
 
 SMALL = {"steps_per_round": 100, "n_eval_episodes": 0, "seed": 0}
 TRAINERS = {

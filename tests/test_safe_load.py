@@ -23,9 +23,9 @@ from stable_baselines3.common.utils import LinearSchedule
 
 from dagger_gym.learners import ConvexFTL
 from dagger_gym.trainers import BC, SEARN, AggreVaTe, DAgger, ForwardTraining, SMILe
-from dagger_gym.trainers import serialization as serialization_module
-from dagger_gym.trainers.safe_values import UnsafeValueError, decode_value, encode_value
-from dagger_gym.trainers.serialization import (
+from dagger_gym.trainers.files import serialization as serialization_module
+from dagger_gym.trainers.files.safe_values import UnsafeValueError, decode_value, encode_value
+from dagger_gym.trainers.files.serialization import (
     ModelFileError,
     SafeSerialization,
     sb3_loads_weights_only,

@@ -385,7 +385,7 @@ def test_builds_and_runs_as_the_run_builder_does(tmp_path: Any) -> None:
     # dagger_gym.runs.make_run: the env prepared by id, then trainer(policy, venv, expert=...).
     from stable_baselines3.common.logger import configure
 
-    from dagger_gym.trainers.training_env import prepare_training_env
+    from dagger_gym.trainers.imitation.training_env import prepare_training_env
 
     env_id = "SysIDTest/PointMass-v0"
     if env_id not in gym.registry:

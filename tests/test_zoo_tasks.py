@@ -18,21 +18,16 @@ import numpy as np
 import pytest
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
+from support import smoke_test_kwargs
 
 from dagger_gym.runs import make_run
 from dagger_gym.zoo import available_algos, read_zoo
 
 torch.set_num_threads(1)
 
+# The game tasks of the reference, which the zoo promises for every algorithm (a choice of
+# the zoo, not a property of the registry: the other tasks have entries where they make sense).
 TASKS = ("DaggerGym/Kart-v0", "DaggerGym/Platformer-v0", "DaggerGym/Highway-v0")
-
-SHORT_EPISODES: dict[str, dict[str, Any]] = {
-    "DaggerGym/Kart-v0": {"max_steps": 40},
-    "DaggerGym/Platformer-v0": {"stage_length": 400, "max_steps": 40},
-    # highway-env runs at ~70 steps/s: 5-decision episodes among 5 vehicles.
-    "DaggerGym/Highway-v0": {"duration": 5, "vehicles_count": 5},
-}
-"""Env arguments that shorten each task's episodes (merged over the entry's own)."""
 
 ROUND_STEPS = 20
 
@@ -57,15 +52,17 @@ def test_every_algorithm_has_an_entry_for_every_task(algo: str, env_id: str) -> 
 def _short_overrides(algo: str, env_id: str) -> dict[str, Any]:
     """The entry's settings with a budget of one round of short episodes."""
     entry = read_zoo(algo)[env_id]
+    # Shorter episodes, merged over the entry's own: what the env class declares for that.
+    short_episodes = smoke_test_kwargs(env_id)
     overrides: dict[str, Any] = {
         "steps_per_round": ROUND_STEPS,
         "n_timesteps": ROUND_STEPS,
         "n_eval_episodes": 1,
         # Merged, not replaced: discrete_steering / discrete_buttons must stay.
-        "env_kwargs": {**(entry.get("env_kwargs") or {}), **SHORT_EPISODES[env_id]},
+        "env_kwargs": {**(entry.get("env_kwargs") or {}), **short_episodes},
     }
     if "eval_env_kwargs" in entry:
-        overrides["eval_env_kwargs"] = {**entry["eval_env_kwargs"], **SHORT_EPISODES[env_id]}
+        overrides["eval_env_kwargs"] = {**entry["eval_env_kwargs"], **short_episodes}
     learner_kwargs = dict(entry.get("learner_kwargs") or {})
     if entry.get("learner") == "convex_ftl":
         learner_kwargs["max_iter"] = 5

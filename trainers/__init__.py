@@ -1,20 +1,21 @@
 """SB3-compatible trainers of the DAgger family (``dagger_gym.trainers``)."""
 
-from dagger_gym.trainers.aggrevate import AggreVaTe
-from dagger_gym.trainers.base import ImitationAlgorithm
-from dagger_gym.trainers.bc import BC
-from dagger_gym.trainers.dagger import DAgger
-from dagger_gym.trainers.forward import ForwardTraining
-from dagger_gym.trainers.hg_dagger import HGDAgger
-from dagger_gym.trainers.mixture import MixtureTrainer
-from dagger_gym.trainers.optimistic import OptimisticSysID
-from dagger_gym.trainers.schedules import make_beta_schedule
-from dagger_gym.trainers.searn import SEARN
-from dagger_gym.trainers.serialization import ModelFileError
-from dagger_gym.trainers.smile import SMILe
+from dagger_gym.trainers.algorithms.aggrevate import AggreVaTe
+from dagger_gym.trainers.algorithms.bc import BC
+from dagger_gym.trainers.algorithms.dagger import DAgger
+from dagger_gym.trainers.algorithms.forward import ForwardTraining
+from dagger_gym.trainers.algorithms.hg_dagger import HGDAgger
+from dagger_gym.trainers.algorithms.mixture import MixtureTrainer
+from dagger_gym.trainers.algorithms.schedules import make_beta_schedule
+from dagger_gym.trainers.algorithms.searn import SEARN
+from dagger_gym.trainers.algorithms.smile import SMILe
+from dagger_gym.trainers.files.serialization import ModelFileError
+from dagger_gym.trainers.imitation.base import ImitationAlgorithm
+from dagger_gym.trainers.loop.rounds import RoundAlgorithm
 from dagger_gym.trainers.sysid import AbbeelSysID, BatchSysID, DAggerSysID, SysIDAlgorithm
+from dagger_gym.trainers.sysid.optimistic import OptimisticSysID
 
-ALGOS: dict[str, type[ImitationAlgorithm] | type[SysIDAlgorithm]] = {
+ALGOS: dict[str, type[RoundAlgorithm]] = {
     "bc": BC,
     "dagger": DAgger,
     "smile": SMILe,
@@ -25,10 +26,12 @@ ALGOS: dict[str, type[ImitationAlgorithm] | type[SysIDAlgorithm]] = {
     "dagger-sysid": DAggerSysID,
     "batch-sysid": BatchSysID,
     "abbeel-sysid": AbbeelSysID,
+    "optimistic-sysid": OptimisticSysID,
 }
-"""Algorithm names (as in ``dagger-gym train --algo NAME``) to trainer classes. The
+"""Algorithm names (as in ``dagger-gym train --algo NAME``) to trainer classes, every one on
+the one round loop (:class:`~dagger_gym.trainers.loop.rounds.RoundAlgorithm`). The
 system-identification trainers (reference §4.3) learn a dynamics model and solve a controller
-in it; ``OptimisticSysID`` (§5.1-5.2, finite MDPs) is used directly, not from the CLI."""
+in it; ``optimistic-sysid`` (§5.1-5.2) learns a finite MDP by optimistic exploration."""
 
 __all__ = [
     "ALGOS",
@@ -45,6 +48,7 @@ __all__ = [
     "MixtureTrainer",
     "ModelFileError",
     "OptimisticSysID",
+    "RoundAlgorithm",
     "SMILe",
     "SysIDAlgorithm",
     "make_beta_schedule",

@@ -9,14 +9,9 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 
 from dagger_gym.experts import Expert, ExpertError, as_expert, check_action_space
+from dagger_gym.info_keys import EXPERT_ACTION_KEY, EXPERT_ERROR_KEY
 
 __all__ = ["EXPERT_ACTION_KEY", "EXPERT_ERROR_KEY", "QueryExpert", "expert_action_from"]
-
-EXPERT_ACTION_KEY = "expert_action"
-"""The ``info`` key under which :class:`QueryExpert` puts the expert's label."""
-
-EXPERT_ERROR_KEY = "expert_error"
-"""The ``info`` key under which ``QueryExpert(defer_errors=True)`` puts an expert's traceback."""
 
 
 class QueryExpert(gym.Wrapper[Any, Any, Any, Any]):

@@ -123,7 +123,7 @@ def load_hyperparams(
 
 def _renamed_keys(params: dict[str, Any], where: str) -> dict[str, Any]:
     """Old argument names (``rollout_steps``) under their new ones, as the trainers accept them."""
-    from dagger_gym.trainers.arguments import RENAMED
+    from dagger_gym.trainers.imitation.arguments import RENAMED
 
     renamed: dict[str, Any] = {}
     for key, value in params.items():
@@ -140,7 +140,7 @@ def _renamed_keys(params: dict[str, Any], where: str) -> dict[str, Any]:
 
 def check_keys(params: dict[str, Any], trainer: type, where: str) -> None:
     """Raise :class:`ZooError` for a key that is neither a run key nor a constructor argument."""
-    from dagger_gym.trainers.arguments import RENAMED
+    from dagger_gym.trainers.imitation.arguments import RENAMED
 
     valid = set(RUN_KEYS) | _constructor_arguments(trainer)
     for key in params:

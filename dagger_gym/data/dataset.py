@@ -266,6 +266,13 @@ class AggregatedDataset:
                 )
         return arrays
 
+    def add_round(self, rows: Mapping[str, Any], round_number: int) -> None:
+        """Append a round's rows (:meth:`extend`'s keyword arguments) as round ``round_number``.
+
+        What a trainer's round loop calls once per round, after the round's collection.
+        """
+        self.extend(**rows, round_number=round_number)
+
     def truncate_to_round(self, last_round: int) -> None:
         """Drop every sample collected after ``last_round`` (used when resuming a run)."""
         keep = int(np.searchsorted(self.rounds, last_round, side="right"))

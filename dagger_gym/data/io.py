@@ -8,10 +8,8 @@ space), ``actions``, ``meta/round``, ``meta/episode``, ``meta/step``, ``meta/wei
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
-import tempfile
 import zipfile
 import zlib
 from pathlib import Path
@@ -21,14 +19,13 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from dagger_gym.atomic import atomic_file
 from dagger_gym.data.errors import DatasetError
 from dagger_gym.data.spaces import observation_layout, space_from_json, space_to_json
 from dagger_gym.data.validation import META_FIELDS, DatasetArrays, check_spaces, validate_arrays
 
 __all__ = [
     "FORMAT_VERSION",
-    "fsync_folder",
-    "new_file_mode",
     "read_dataset_file",
     "write_dataset_file",
 ]
@@ -42,10 +39,8 @@ _REWRITE = "Write it again with AggregatedDataset.save, or use an earlier copy."
 def write_dataset_file(arrays: DatasetArrays, path: str | os.PathLike[str]) -> Path:
     """Write the columns to ``path`` (``.npz`` appended when missing), atomically.
 
-    The archive goes to a temporary file with a unique name in the target's folder, is
-    flushed to disk, then renamed over the target: readers see the old file or the new one,
-    never a part, and two writers of one path never share a temporary file (the last rename
-    wins, whole).
+    Through :func:`~dagger_gym.atomic.atomic_file`: readers see the old file or the new one,
+    never a part.
 
     Returns:
         The path written.
@@ -67,21 +62,8 @@ def write_dataset_file(arrays: DatasetArrays, path: str | os.PathLike[str]) -> P
         "action_space": space_to_json(arrays.action_space),
     }
     entries["header"] = np.array(json.dumps(header))
-    descriptor, temporary = tempfile.mkstemp(
-        dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
-    )
-    try:
-        with os.fdopen(descriptor, "wb") as handle:
-            np.savez(handle, **entries)  # type: ignore[arg-type]
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(temporary, new_file_mode())  # mkstemp makes 0600; a saved file is 0666 & ~umask
-        os.replace(temporary, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(temporary)
-        raise
-    fsync_folder(path.parent)
+    with atomic_file(path) as handle:
+        np.savez(handle, **entries)  # type: ignore[arg-type]
     return path
 
 
@@ -248,28 +230,3 @@ def _header_space(path: Path, header: dict[str, Any], name: str) -> gym.Space[An
         return space_from_json(header[name])
     except DatasetError as exc:
         raise DatasetError(f"{path}: the header's {name} {exc}. {_REWRITE}") from exc
-
-
-def new_file_mode() -> int:
-    """The mode ``open`` gives a new file (0666 less the umask)."""
-    # os.umask can only be read by setting it, which races with other threads; Linux shows it.
-    try:
-        with open("/proc/self/status") as status:
-            for line in status:
-                if line.startswith("Umask:"):
-                    return 0o666 & ~int(line.split()[1], 8)
-    except OSError:
-        pass
-    return 0o644
-
-
-def fsync_folder(folder: Path) -> None:
-    """Flush a folder's entries, so that a rename into it survives a power loss (POSIX)."""
-    # The rename is durable only once the folder's entry is on disk (POSIX; not on Windows).
-    if os.name != "posix":
-        return
-    descriptor = os.open(folder, os.O_RDONLY)
-    try:
-        os.fsync(descriptor)
-    finally:
-        os.close(descriptor)

@@ -1,7 +1,12 @@
 """The tasks dagger-gym registers with Gymnasium (``DaggerGym/...`` ids).
 
-One sub-package per task family (dynamics, task, expert, render); each has a ``registration``
-module whose ``register()`` adds its ids. :data:`FAMILIES` is the explicit list.
+One sub-package per task family, its files by role: dynamics, task (reward, termination),
+expert, render, and a ``registration`` module whose ``register()`` adds its ids through
+:func:`dagger_gym.envs.registry.register_tasks`. :data:`FAMILIES` is the explicit list. What
+the families share: :mod:`~dagger_gym.envs.cloning` (``get_state``/``set_state``, the
+generator's key), :mod:`~dagger_gym.envs.discrete_actions` (one command in [-1, 1] as
+``Box`` or ``Discrete(K)``) and :mod:`dagger_gym.info_keys` (``info["task_metrics"]``).
+``docs/adding-a-task.md`` lists what a new family provides.
 """
 
 from __future__ import annotations

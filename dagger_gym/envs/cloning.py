@@ -8,7 +8,9 @@ snapshot, ``set_state(state)`` restores it, and restoring a snapshot and replayi
 actions gives exactly the same observations, rewards, ``terminated`` and ``truncated`` flags as
 the first time (the env's random generator and the time limit included).
 
-dagger-gym's own envs implement the protocol on the unwrapped env. :func:`get_env_state` and
+dagger-gym's own envs implement the protocol on the unwrapped env; each snapshot is a dict that
+holds the env's random generator (its bit generator's state, :func:`generator_state`) under
+:data:`GENERATOR_KEY`, restored with :func:`restore_generator_state`. :func:`get_env_state` and
 :func:`set_env_state` make any env built by ``gymnasium.make`` cloneable:
 
 - if a layer of the wrapper chain implements the protocol, its snapshot is used;
@@ -33,13 +35,22 @@ import gymnasium as gym
 import numpy as np
 
 __all__ = [
+    "GENERATOR_KEY",
     "EnvSnapshot",
     "SupportsStateCloning",
     "check_cloneable",
+    "generator_state",
     "get_env_state",
     "restore_generator_state",
     "set_env_state",
 ]
+
+GENERATOR_KEY = "generator"
+"""The key of a dagger-gym env's ``get_state()`` dict that holds its random generator's state.
+
+Snapshots live in memory (the trainers' rollouts, :class:`~dagger_gym.wrappers.CloneState`, Ray
+workers of one run); none is written to disk, so no older key is read.
+"""
 
 
 @runtime_checkable
@@ -180,6 +191,18 @@ def _restore_rng(
         unwrapped.np_random = generator
     # In place, so that anything holding the env's generator sees the restored stream.
     generator.bit_generator.state = copy.deepcopy(state)
+
+
+def generator_state(generator: np.random.Generator) -> dict[str, Any]:
+    """A copy of ``generator``'s bit generator state, for a ``get_state()`` dict.
+
+    Args:
+        generator: The env's random generator (``np_random``).
+
+    Returns:
+        The state, independent of later draws; :func:`restore_generator_state` puts it back.
+    """
+    return copy.deepcopy(generator.bit_generator.state)
 
 
 def restore_generator_state(generator: np.random.Generator, state: Any) -> None:

@@ -1,8 +1,9 @@
 """An expert that costs a set CPU time per label: a stand-in for a planner or a human.
 
-In interactive imitation the expert's cost per label dominates (DESIGN §7: a planner that
-labels the platformer, a simulator's rollouts). ``CostlyExpert(expert, seconds=0.005)`` labels
-as ``expert`` does, after *computing* for ``seconds`` (a busy loop, not a sleep: a sleeping
+In interactive imitation the expert's cost per label dominates (the platformer's planner
+searches at every label; other experts run a simulator's rollouts), which is why collection on
+Ray (``docs/architecture.md``) labels in parallel workers. ``CostlyExpert(expert, seconds=0.005)``
+labels as ``expert`` does, after *computing* for ``seconds`` (a busy loop, not a sleep: a sleeping
 expert would scale with workers on any number of cores and hide what collection really
 costs). ``benchmarks/distributed_collection.py`` uses it for its expensive case.
 """

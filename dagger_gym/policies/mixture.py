@@ -280,7 +280,7 @@ class MixturePolicy(BasePolicy):
         """The component indices (-1: the expert) that uniform draws in [0, 1) select.
 
         The inverse-CDF form of :meth:`draw_components`, for callers that draw one number per
-        env from that env's own stream (:class:`~dagger_gym.trainers.draws.EnvDraws`).
+        env from that env's own stream (:class:`~dagger_gym.trainers.collectors.draws.EnvDraws`).
         """
         expert, learned = self.component_probabilities()
         if expert < 1.0 and not self.n_components:

@@ -4,6 +4,7 @@ The trainers that use them are in :mod:`dagger_gym.trainers.sysid` (DAgger, Batc
 system identification).
 """
 
+from dagger_gym.sysid.controllers import AffineController, ControlTask, solve_controller
 from dagger_gym.sysid.exploration import (
     EXPLORATIONS,
     ExpertExploration,
@@ -14,9 +15,8 @@ from dagger_gym.sysid.exploration import (
 )
 from dagger_gym.sysid.models import DynamicsModel, LinearModel, TimeVaryingLinearModel
 from dagger_gym.sysid.neural import NeuralModel
-from dagger_gym.sysid.policies import AffineController, ControlTask, solve_controller
 from dagger_gym.sysid.registry import MODEL_CLASSES, check_count, make_model, single_env
-from dagger_gym.sysid.rollouts import Transitions, collect, collect_round, evaluate_controller
+from dagger_gym.sysid.transitions import Transitions, collect, collect_round, evaluate_controller
 
 __all__ = [
     "EXPLORATIONS",

@@ -32,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 
 from dagger_gym.naming import did_you_mean
-from dagger_gym.sysid.rollouts import reset_start
+from dagger_gym.sysid.transitions import reset_start
 
 __all__ = [
     "EXPLORATIONS",

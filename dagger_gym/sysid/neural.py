@@ -12,6 +12,7 @@ machinery that trains the imitation policies. The controllers linearise it about
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 import gymnasium as gym
@@ -97,6 +98,11 @@ class NeuralModel(DynamicsModel):
         self.optimizer = torch.optim.Adam(self.module.parameters(), lr=self.learning_rate)
         kwargs = {"gradient_steps": 500} if learner is None else {}
         kwargs.update(learner_kwargs or {})
+        # What the file keeps of the learner: its name and arguments (an object is not saved).
+        self._learner_settings = {
+            "learner": learner if isinstance(learner, str) else None,
+            "learner_kwargs": kwargs,
+        }
         self.learner = make_learner(learner, **kwargs)
         self.learner.setup(self.module, self.optimizer, "cpu", seed=seed, loss_fn=_squared_error)
         self.dataset = AggregatedDataset(
@@ -167,11 +173,25 @@ class NeuralModel(DynamicsModel):
         return A, B, c
 
     def to_arrays(self) -> dict[str, np.ndarray]:
-        """Sizes, layer sizes and the weights (the training data and optimizer are not saved)."""
+        """Sizes, settings, the weights and the training data D (the optimizer is not saved).
+
+        The model is Follow-the-Leader on all of its data, so the data are part of it: a loaded
+        model's next round trains on every transition it had, as the uninterrupted run would.
+        """
+        settings = {
+            "learning_rate": self.learning_rate,
+            "seed": self.seed,
+            **self._learner_settings,
+        }
         arrays = {
             "sizes": np.array([self.state_dim, self.control_dim, self.n_transitions]),
             "hidden": np.array(self.hidden, dtype=np.int64),
             "moments": self._moments,
+            "settings": np.array(json.dumps(settings)),
+            "data.inputs": self.dataset.observations,
+            "data.residuals": self.dataset.actions,
+            "data.rounds": self.dataset.rounds,
+            "data.steps": self.dataset.steps,
         }
         for name, value in self.module.state_dict().items():
             arrays[f"param.{name}"] = value.double().numpy()
@@ -179,9 +199,14 @@ class NeuralModel(DynamicsModel):
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray]) -> NeuralModel:
-        """The model of :meth:`to_arrays` (ready to predict; a new round starts a new dataset)."""
+        """The model of :meth:`to_arrays`, with its data (files without data: none).
+
+        A file of dagger-gym 0.1.0 holds no data: the model predicts as saved, and its next
+        round trains on the new transitions only.
+        """
         n, m, count = (int(v) for v in arrays["sizes"])
-        model = cls(n, m, tuple(int(h) for h in arrays["hidden"]))
+        settings = json.loads(str(arrays["settings"])) if "settings" in arrays else {}
+        model = cls(n, m, tuple(int(h) for h in arrays["hidden"]), **settings)
         state = {
             key[len("param.") :]: torch.as_tensor(value, dtype=torch.float32)
             for key, value in arrays.items()
@@ -190,4 +215,16 @@ class NeuralModel(DynamicsModel):
         model.module.load_state_dict(state)
         model._moments = np.array(arrays["moments"])
         model.n_transitions = count
+        if "data.rounds" in arrays:
+            rounds = np.asarray(arrays["data.rounds"], dtype=np.int64)
+            for number in np.unique(rounds):
+                rows = rounds == number
+                model.dataset.extend(
+                    np.asarray(arrays["data.inputs"])[rows],
+                    np.asarray(arrays["data.residuals"])[rows],
+                    round_number=int(number),
+                    episodes=np.zeros(int(rows.sum())),
+                    steps=np.asarray(arrays["data.steps"])[rows],
+                )
+            model._round = int(rounds.max()) if len(rounds) else 0
         return model

@@ -11,9 +11,9 @@ import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from dagger_gym.naming import did_you_mean
+from dagger_gym.sysid.controllers import ControlTask
 from dagger_gym.sysid.models import DynamicsModel, LinearModel, TimeVaryingLinearModel
 from dagger_gym.sysid.neural import NeuralModel
-from dagger_gym.sysid.policies import ControlTask
 
 __all__ = ["MODEL_CLASSES", "check_count", "make_model", "single_env"]
 

@@ -2,14 +2,15 @@
 
 The ``DaggerGym/Fetch*-v0`` tasks are gymnasium-robotics' ``Fetch*-v4`` (the MuJoCo-bindings
 versions) unchanged: the same model, dynamics, sparse reward and Dict observation, with what
-every dagger-gym task adds (DESIGN §5): ``expert_action()`` (a scripted phase expert reading the
-simulator's true state), ``get_state()``/``set_state()`` and ``info["task_metrics"]``. They
-serve the manipulation experiments of the reference's proposed work (§5.5).
+every dagger-gym task adds (listed in ``docs/adding-a-task.md``): ``expert_action()`` (a
+scripted phase expert reading the simulator's true state), ``get_state()``/``set_state()`` and
+``info["task_metrics"]``. They serve the manipulation experiments of the reference's proposed
+work (§5.5).
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -24,12 +25,13 @@ except ImportError as error:  # the optional extra is not installed
         f'({error}); install them with: pip install "dagger-gym[mujoco]"'
     ) from error
 
-from dagger_gym.envs.cloning import restore_generator_state
+from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
 from dagger_gym.envs.fetch.expert import pick_and_place_action, push_action, reach_action
+from dagger_gym.info_keys import TASK_METRICS_KEY
 
 __all__ = ["FetchPickAndPlaceEnv", "FetchPushEnv", "FetchReachEnv"]
 
-_STATE_KEYS = frozenset({"physics", "kinematics", "goal", "steps", "generator"})
+_STATE_KEYS = frozenset({"physics", "kinematics", "goal", "steps", GENERATOR_KEY})
 _KINEMATICS = ("xpos", "xquat", "site_xpos")
 """Positions the next step reads before it simulates: the mocap's start (``xpos``, ``xquat`` of
 the welded gripper) and the sites the expert reads. After a step they are those of the last
@@ -64,6 +66,10 @@ class _DaggerGymFetch:
     """
 
     _expert_kind = ""
+    task_metric_keys: ClassVar[tuple[str, ...]] = ("success",)
+    """The keys of ``info["task_metrics"]`` at an episode's end."""
+    smoke_test_kwargs: ClassVar[dict[str, Any]] = {}
+    """Arguments for short episodes that need no external data (the registry-wide tests)."""
     # Declared for the type checker; gymnasium-robotics sets them.
     model: Any
     data: Any
@@ -101,7 +107,7 @@ class _DaggerGymFetch:
         self._steps += 1
         truncated = bool(truncated) or self._steps >= self.max_steps
         if terminated or truncated:
-            info["task_metrics"] = {"success": float(info["is_success"])}
+            info[TASK_METRICS_KEY] = {"success": float(info["is_success"])}
         return obs, float(reward), bool(terminated), truncated, info
 
     def _site(self, name: str) -> np.ndarray:
@@ -160,7 +166,7 @@ class _DaggerGymFetch:
             "kinematics": self._kinematics(),
             "goal": self.goal.copy(),
             "steps": (self._steps, self._started),
-            "generator": self.np_random.bit_generator.state,
+            GENERATOR_KEY: generator_state(self.np_random),
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -184,7 +190,7 @@ class _DaggerGymFetch:
         self._restore_kinematics(state["kinematics"])
         self.goal = np.array(state["goal"], dtype=np.float64)
         self._steps, self._started = int(state["steps"][0]), bool(state["steps"][1])
-        restore_generator_state(self.np_random, state["generator"])
+        restore_generator_state(self.np_random, state[GENERATOR_KEY])
 
 
 class FetchReachEnv(_DaggerGymFetch, MujocoFetchReachEnv):

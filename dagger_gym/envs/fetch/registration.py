@@ -9,27 +9,25 @@ DaggerGym/FetchReach doesn't exist", which reads like a typo and does not say wh
 
 from __future__ import annotations
 
-import gymnasium as gym
+from dagger_gym.envs.registry import TaskRegistration, register_tasks, task_ids
 
-__all__ = ["IDS", "register"]
-
-IDS = {
-    "DaggerGym/FetchReach-v0": "FetchReachEnv",
-    "DaggerGym/FetchPush-v0": "FetchPushEnv",
-    "DaggerGym/FetchPickAndPlace-v0": "FetchPickAndPlaceEnv",
-}
-"""The ids and their classes in :mod:`dagger_gym.envs.fetch.env`."""
+__all__ = ["IDS", "MAX_EPISODE_STEPS", "TASKS", "register"]
 
 MAX_EPISODE_STEPS = 50
-"""gymnasium-robotics' ``max_episode_steps`` of the Fetch tasks."""
+"""gymnasium-robotics' ``max_episode_steps`` of the Fetch tasks (and the envs' ``max_steps``)."""
+
+TASKS = tuple(
+    TaskRegistration(
+        env_id=f"DaggerGym/{name}-v0",
+        entry_point=f"dagger_gym.envs.fetch.env:{name}Env",
+        max_episode_steps=MAX_EPISODE_STEPS,
+    )
+    for name in ("FetchReach", "FetchPush", "FetchPickAndPlace")
+)
+"""The three Fetch ids; each entry point is the class of :mod:`dagger_gym.envs.fetch.env`."""
+IDS = task_ids(TASKS)
 
 
 def register() -> None:
     """Register the three Fetch ids; calling it twice is harmless."""
-    for env_id, class_name in IDS.items():
-        if env_id not in gym.registry:
-            gym.register(
-                id=env_id,
-                entry_point=f"dagger_gym.envs.fetch.env:{class_name}",
-                max_episode_steps=MAX_EPISODE_STEPS,
-            )
+    register_tasks(TASKS)

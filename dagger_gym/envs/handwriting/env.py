@@ -6,13 +6,13 @@ import copy
 import functools
 import os
 from collections.abc import Sequence
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from dagger_gym.envs.cloning import restore_generator_state
+from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
 from dagger_gym.envs.handwriting.corpus.ocr import (
     N_FOLDS,
     N_LETTERS,
@@ -23,6 +23,7 @@ from dagger_gym.envs.handwriting.corpus.ocr import (
     synthetic_ocr,
 )
 from dagger_gym.envs.handwriting.render import draw_word
+from dagger_gym.info_keys import TASK_METRICS_KEY
 
 __all__ = ["N_PIXELS", "N_SYMBOLS", "START", "TEST_FOLDS", "TRAIN_FOLDS", "HandwritingEnv"]
 
@@ -160,6 +161,10 @@ class HandwritingEnv(gym.Env[np.ndarray, np.int64]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}
+    task_metric_keys: ClassVar[tuple[str, ...]] = ("char_accuracy", "weight")
+    """The keys of ``info["task_metrics"]`` at an episode's end."""
+    smoke_test_kwargs: ClassVar[dict[str, Any]] = {"synthetic": True}
+    """Arguments for short episodes that need no external data (the registry-wide tests)."""
 
     def __init__(
         self,
@@ -307,7 +312,7 @@ class HandwritingEnv(gym.Env[np.ndarray, np.int64]):
         info: dict[str, Any] = {"correct_letter": self._correct_letter(), "cost": 1.0 - reward}
         if terminated:
             info["word_accuracy"] = float(self._n_correct == self._length)
-            info["task_metrics"] = {
+            info[TASK_METRICS_KEY] = {
                 "char_accuracy": self._n_correct / self._length,
                 "weight": float(self._length),
             }
@@ -330,7 +335,7 @@ class HandwritingEnv(gym.Env[np.ndarray, np.int64]):
                 "word_index": self._word,
                 "position": self._position,
                 "predictions": tuple(self._predictions),
-                "rng_state": self.np_random.bit_generator.state,
+                GENERATOR_KEY: generator_state(self.np_random),
                 "cursor": self._cursor,
                 "n_words": self.n_words,
             }
@@ -342,7 +347,7 @@ class HandwritingEnv(gym.Env[np.ndarray, np.int64]):
         Raises:
             ValueError: If the state does not fit this env (other data or folds, or altered).
         """
-        keys = {"word_index", "position", "predictions", "rng_state", "cursor", "n_words"}
+        keys = {"word_index", "position", "predictions", GENERATOR_KEY, "cursor", "n_words"}
         if not isinstance(state, dict) or set(state) != keys:
             raise ValueError("set_state() takes a dict returned by HandwritingEnv.get_state().")
         word, predictions = state["word_index"], [int(p) for p in state["predictions"]]
@@ -356,7 +361,7 @@ class HandwritingEnv(gym.Env[np.ndarray, np.int64]):
                 "This state does not fit this env: restore states only into an env built with "
                 "the same data and folds as the one that produced them."
             )
-        restore_generator_state(self.np_random, state["rng_state"])
+        restore_generator_state(self.np_random, state[GENERATOR_KEY])
         self._cursor = int(state["cursor"])
         if word is None:
             self._word, self._position, self._predictions = None, 0, []

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import copy
 from typing import Any
 
 import numpy as np
 
-from dagger_gym.envs.cloning import restore_generator_state
+from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
 from dagger_gym.envs.helicopter.dynamics import advance
 from dagger_gym.envs.helicopter.env import ERROR_BOUNDS, MIN_ATTITUDE_COSINE, check_noise_scale
 from dagger_gym.envs.helicopter.expert import expert_for_task, observed_linearization
@@ -19,6 +18,7 @@ from dagger_gym.envs.helicopter.start import (
     start_states,
 )
 from dagger_gym.envs.helicopter.tasks import FAILURE_STEP_COST, make_task
+from dagger_gym.info_keys import TASK_METRICS_KEY
 
 __all__ = ["HelicopterBatch"]
 
@@ -175,7 +175,7 @@ class HelicopterBatch:
             "episode_cost": self.episode_cost.copy(),
         }
         if t >= self.horizon:
-            info["task_metrics"] = [
+            info[TASK_METRICS_KEY] = [
                 {"cost": float(c), "failed": bool(f)}
                 for c, f in zip(self.episode_cost, self.failed, strict=True)
             ]
@@ -216,7 +216,7 @@ class HelicopterBatch:
             "failed": self.failed.copy(),
             "episode_cost": self.episode_cost.copy(),
             "started": self._started,
-            "rng_state": copy.deepcopy(self.rng.bit_generator.state),
+            GENERATOR_KEY: generator_state(self.rng),
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -233,7 +233,7 @@ class HelicopterBatch:
             4,
         ):
             raise ValueError("This state comes from a batch of another size or delay.")
-        restore_generator_state(self.rng, state["rng_state"])
+        restore_generator_state(self.rng, state[GENERATOR_KEY])
         self.state = state["state"].copy()
         self.pending = state["pending"].copy()
         self.t = int(state["t"])

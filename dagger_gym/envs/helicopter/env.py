@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import copy
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from dagger_gym.envs.cloning import restore_generator_state
+from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
 from dagger_gym.envs.helicopter.dynamics import advance, orientation_observation
 from dagger_gym.envs.helicopter.expert import expert_for_task, observed_linearization
 from dagger_gym.envs.helicopter.render import HelicopterRenderer
@@ -24,6 +24,7 @@ from dagger_gym.envs.helicopter.tasks import (
     HelicopterTask,
     make_task,
 )
+from dagger_gym.info_keys import TASK_METRICS_KEY
 
 __all__ = ["ERROR_BOUNDS", "HelicopterEnv", "check_noise_scale"]
 
@@ -97,7 +98,10 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
     Terminated (a failure) when an error to the target passes the competition's bounds:
     20 m in position, 5 m/s in velocity (the Java simulator's ``MAX_VEL``; rlpy uses 10),
     4 pi rad/s in rates (per axis) or 30 degrees of attitude, checked after each 0.1 s step.
-    Truncated after ``horizon`` steps (100 for hover, 150 for the funnel). At the end
+    Truncated after ``horizon`` steps (100 for hover, 150 for the funnel), which the ids
+    register as ``max_episode_steps`` (a longer episode needs both: ``gymnasium.make(id,
+    horizon=n, max_episode_steps=n)``); an episode started at step t (above) ends at the same
+    step, ``horizon - t`` steps later. At the end
     ``info["task_metrics"] = {"cost": the episode's total cost, "failed": bool}``.
 
     ## Arguments
@@ -124,6 +128,10 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}
+    task_metric_keys: ClassVar[tuple[str, ...]] = ("cost", "failed")
+    """The keys of ``info["task_metrics"]`` at an episode's end."""
+    smoke_test_kwargs: ClassVar[dict[str, Any]] = {}
+    """Arguments for short episodes that need no external data (the registry-wide tests)."""
 
     def __init__(
         self,
@@ -271,7 +279,7 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         if failed or truncated:
             self._done = True
             self._failed = failed
-            info["task_metrics"] = {"cost": self._episode_cost, "failed": failed}
+            info[TASK_METRICS_KEY] = {"cost": self._episode_cost, "failed": failed}
         return obs[: self._observed].copy(), -cost, failed, truncated, info
 
     def expert_action(self) -> np.ndarray:
@@ -346,7 +354,7 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
             "done": self._done,
             "failed": self._failed,
             "episode_cost": self._episode_cost,
-            "rng_state": copy.deepcopy(self.np_random.bit_generator.state),
+            GENERATOR_KEY: generator_state(self.np_random),
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -355,12 +363,12 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         Raises:
             ValueError: If the state does not fit this env.
         """
-        keys = {"state", "pending", "t", "done", "failed", "episode_cost", "rng_state"}
+        keys = {"state", "pending", "t", "done", "failed", "episode_cost", GENERATOR_KEY}
         if not isinstance(state, dict) or set(state) != keys:
             raise ValueError("set_state() takes a dict returned by HelicopterEnv.get_state().")
         if len(state["state"]) != 19 or len(state["pending"]) != self.delay:
             raise ValueError("This state comes from a helicopter with another delay.")
-        restore_generator_state(self.np_random, state["rng_state"])
+        restore_generator_state(self.np_random, state[GENERATOR_KEY])
         self._state = [float(v) for v in state["state"]]
         self._pending = copy.deepcopy(state["pending"])
         self._t = int(state["t"])

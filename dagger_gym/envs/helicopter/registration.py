@@ -2,19 +2,28 @@
 
 from __future__ import annotations
 
-import gymnasium as gym
+from dagger_gym.envs.registry import TaskRegistration, register_tasks, task_ids
 
-__all__ = ["IDS", "register"]
+__all__ = ["IDS", "TASKS", "register"]
 
-IDS = {"DaggerGym/HelicopterHover-v0": "hover", "DaggerGym/HelicopterFunnel-v0": "funnel"}
+TASKS = (
+    TaskRegistration(
+        env_id="DaggerGym/HelicopterHover-v0",
+        entry_point="dagger_gym.envs.helicopter.env:HelicopterEnv",
+        max_episode_steps=100,  # tasks.DEFAULT_HORIZON["hover"]
+        kwargs={"task": "hover"},
+    ),
+    TaskRegistration(
+        env_id="DaggerGym/HelicopterFunnel-v0",
+        entry_point="dagger_gym.envs.helicopter.env:HelicopterEnv",
+        max_episode_steps=150,  # tasks.DEFAULT_HORIZON["funnel"]
+        kwargs={"task": "funnel"},
+    ),
+)
+"""The hover and funnel ids."""
+IDS = task_ids(TASKS)
 
 
 def register() -> None:
     """Register the hover and funnel ids; calling it twice is harmless."""
-    for env_id, task in IDS.items():
-        if env_id not in gym.registry:
-            gym.register(
-                id=env_id,
-                entry_point="dagger_gym.envs.helicopter.env:HelicopterEnv",
-                kwargs={"task": task},
-            )
+    register_tasks(TASKS)

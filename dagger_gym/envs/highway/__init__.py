@@ -3,6 +3,13 @@
 The names below are loaded on first use, so that importing this package (for its
 ``registration`` module) works without highway-env; using them without it raises an
 ``ImportError`` that names ``pip install "dagger-gym[highway]"``.
+
+The family's files by role (see ``docs/adding-a-task.md``): no dynamics and no render of its
+own, since highway-env simulates the traffic and draws it; task:
+:mod:`~dagger_gym.envs.highway.env` (highway-env's reward and episode end, with cloning and
+``task_metrics`` added), with the numpy observation of
+:mod:`~dagger_gym.envs.highway.observation`; expert: :mod:`~dagger_gym.envs.highway.expert`
+(IDM and MOBIL); the id in :mod:`~dagger_gym.envs.highway.registration`.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import copy
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -18,10 +18,14 @@ except ImportError as error:  # the optional extra is not installed
         'it with: pip install "dagger-gym[highway]"'
     ) from error
 
+from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
 from dagger_gym.envs.highway.expert import IDMMobilExpert
 from dagger_gym.envs.highway.observation import FEATURES, FastKinematicObservation
+from dagger_gym.info_keys import TASK_METRICS_KEY
 
 __all__ = ["HighwayEnv"]
+
+_STATE_KEYS = frozenset({"simulation", "speeds", "started", GENERATOR_KEY})
 
 
 class _Simulation(HighwayEnvFast):
@@ -73,11 +77,12 @@ class HighwayEnv(gym.Env[np.ndarray, np.int64]):
     ## Episode End
 
     The episode terminates when the ego vehicle collides, and is truncated after ``duration``
-    seconds (30 decisions by default). At its end ``info["task_metrics"]`` holds
-    ``"collisions"`` (1.0 if the episode ended in a collision, else 0.0; one collision ends an
-    episode, so the sum over episodes counts collisions) and ``"mean_speed"`` (the ego
-    vehicle's mean forward speed over the episode's decisions, m/s). Every ``info`` holds
-    ``"speed"``, ``"crashed"`` and highway-env's ``"rewards"`` terms.
+    seconds (30 decisions by default, which the id registers as ``max_episode_steps``; a longer
+    episode needs both: ``gymnasium.make(id, duration=n, max_episode_steps=n)``). At its end
+    ``info["task_metrics"]`` holds ``"collisions"`` (1.0 if the episode ended in a collision, else
+    0.0; one collision ends an episode, so the sum over episodes counts collisions) and
+    ``"mean_speed"`` (the ego vehicle's mean forward speed over the episode's decisions, m/s). Every
+    ``info`` holds ``"speed"``, ``"crashed"`` and highway-env's ``"rewards"`` terms.
 
     ## Arguments
 
@@ -99,6 +104,11 @@ class HighwayEnv(gym.Env[np.ndarray, np.int64]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 2}
+    task_metric_keys: ClassVar[tuple[str, ...]] = ("collisions", "mean_speed")
+    """The keys of ``info["task_metrics"]`` at an episode's end."""
+    smoke_test_kwargs: ClassVar[dict[str, Any]] = {"duration": 5, "vehicles_count": 5}
+    """Arguments for short episodes that need no external data (the registry-wide tests):
+    highway-env runs at about 70 steps/s, so 5-decision episodes among 5 vehicles."""
 
     def __init__(
         self,
@@ -199,7 +209,7 @@ class HighwayEnv(gym.Env[np.ndarray, np.int64]):
         self._speeds.append(self._forward_speed())
         info = self._info(info)
         if terminated or truncated:
-            info["task_metrics"] = {
+            info[TASK_METRICS_KEY] = {
                 "collisions": float(self._sim.vehicle.crashed),
                 "mean_speed": float(np.mean(self._speeds)),
             }
@@ -227,12 +237,14 @@ class HighwayEnv(gym.Env[np.ndarray, np.int64]):
         """A snapshot of everything that decides the future, for :meth:`set_state`.
 
         highway-env's own deep copy of its env (without the viewer) holds the road, every
-        vehicle, the random generator the road shares with the env, the clock and the config.
+        vehicle, the random generator the road shares with the env, the clock and the config;
+        the generator's state is also under the generator key, as every dagger-gym env has it.
         """
         return {
             "simulation": copy.deepcopy(self._sim),
             "speeds": tuple(self._speeds),
             "started": self._started,
+            GENERATOR_KEY: generator_state(self._sim.np_random),
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -241,7 +253,7 @@ class HighwayEnv(gym.Env[np.ndarray, np.int64]):
         Raises:
             ValueError: If ``state`` is not a snapshot of an env built with the same arguments.
         """
-        if not isinstance(state, dict) or set(state) != {"simulation", "speeds", "started"}:
+        if not isinstance(state, dict) or set(state) != _STATE_KEYS:
             raise ValueError("set_state() takes a dict returned by HighwayEnv.get_state().")
         simulation = state["simulation"]
         if not isinstance(simulation, _Simulation) or simulation.config != self._sim.config:
@@ -256,6 +268,8 @@ class HighwayEnv(gym.Env[np.ndarray, np.int64]):
             # Keep the window or surface; it draws whichever simulation it points at.
             viewer.env = self._sim
             self._sim.viewer = viewer
+        # In place: the road and the simulation share this generator.
+        restore_generator_state(self._sim.np_random, state[GENERATOR_KEY])
         self._speeds = list(state["speeds"])
         self._started = bool(state["started"])
 

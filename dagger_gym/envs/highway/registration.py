@@ -9,15 +9,21 @@ like a typo and does not say what to install.
 
 from __future__ import annotations
 
-import gymnasium as gym
+from dagger_gym.envs.registry import TaskRegistration, register_tasks, task_ids
 
-__all__ = ["register"]
+__all__ = ["IDS", "TASKS", "register"]
+
+TASKS = (
+    TaskRegistration(
+        env_id="DaggerGym/Highway-v0",
+        entry_point="dagger_gym.envs.highway.env:HighwayEnv",
+        max_episode_steps=30,  # HighwayEnv's default duration of 30 s, one decision a second
+    ),
+)
+"""The highway id."""
+IDS = task_ids(TASKS)
 
 
 def register() -> None:
     """Register ``DaggerGym/Highway-v0``; calling it twice is harmless."""
-    if "DaggerGym/Highway-v0" not in gym.registry:
-        gym.register(
-            id="DaggerGym/Highway-v0",
-            entry_point="dagger_gym.envs.highway.env:HighwayEnv",
-        )
+    register_tasks(TASKS)

@@ -2,18 +2,17 @@
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Sequence
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from dagger_gym.envs.cloning import restore_generator_state
+from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
 from dagger_gym.envs.kart.camera import Camera
 from dagger_gym.envs.kart.steering import SteeringActions
-from dagger_gym.envs.kart.task import KartRace, RaceConfig
+from dagger_gym.envs.kart.task import MAX_STEPS, KartRace, RaceConfig
 from dagger_gym.envs.kart.track import (
     MIN_BEND_RADIUS,
     ROAD_WIDTH,
@@ -21,11 +20,13 @@ from dagger_gym.envs.kart.track import (
     Track,
     make_track,
 )
+from dagger_gym.info_keys import TASK_METRICS_KEY
 
 __all__ = ["IMAGE_SIZE", "KartEnv", "build_race"]
 
 IMAGE_SIZE = (25, 19)
 """The reference's image size, (width, height): 25 columns, 19 rows."""
+_STATE_KEYS = frozenset({"kart", "done", GENERATOR_KEY})
 
 
 def build_race(
@@ -142,11 +143,13 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Episode End
 
-    Terminated when the kart completes one lap from its starting point; truncated at
-    ``max_steps`` (2000) steps. A lap without falls takes 1,000 steps on the default 1,600 m
-    track. At the end ``info["task_metrics"]`` is ``{"falls_per_lap": falls / laps, "weight":
-    laps}``, ``laps`` being the fraction of a lap covered (1 for a completed lap, at least 0.001),
-    so that the weighted mean over episodes is total falls over total laps.
+    Terminated when the kart completes one lap from its starting point; truncated at ``max_steps``
+    (2000) steps, which the id registers as ``max_episode_steps`` (so ``gymnasium.make``'s
+    ``TimeLimit`` ends the same step; a longer episode needs both: ``gymnasium.make(id, max_steps=n,
+    max_episode_steps=n)``). A lap without falls takes 1,000 steps on the default 1,600 m track. At
+    the end ``info["task_metrics"]`` is ``{"falls_per_lap": falls / laps, "weight": laps}``,
+    ``laps`` being the fraction of a lap covered (1 for a completed lap, at least 0.001), so that
+    the weighted mean over episodes is total falls over total laps.
 
     ## Arguments
 
@@ -176,13 +179,17 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 5}
+    task_metric_keys: ClassVar[tuple[str, ...]] = ("falls_per_lap", "weight")
+    """The keys of ``info["task_metrics"]`` at an episode's end."""
+    smoke_test_kwargs: ClassVar[dict[str, Any]] = {"max_steps": 40}
+    """Arguments for short episodes that need no external data (the registry-wide tests)."""
 
     def __init__(
         self,
         track_seed: int = 0,
         image_size: Sequence[int] = IMAGE_SIZE,
         grayscale: bool = False,
-        max_steps: int = 2000,
+        max_steps: int = MAX_STEPS,
         steering_noise: float = 0.0,
         track_length: float = TRACK_LENGTH,
         road_width: float = ROAD_WIDTH,
@@ -266,7 +273,7 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
         }
         if done_lap or out_of_time:
             self._done = True
-            info["task_metrics"] = race.task_metrics(0)
+            info[TASK_METRICS_KEY] = race.task_metrics(0)
         if self.render_mode == "human":
             self.render()
         return race.observe()[0], float(rewards[0]), done_lap, out_of_time, info
@@ -289,7 +296,7 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
         return {
             "kart": self.race.get_kart(0),
             "done": self._done,
-            "rng_state": copy.deepcopy(self.np_random.bit_generator.state),
+            GENERATOR_KEY: generator_state(self.np_random),
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -298,10 +305,10 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
         Raises:
             ValueError: If the state does not fit this env.
         """
-        if not isinstance(state, dict) or set(state) != {"kart", "done", "rng_state"}:
+        if not isinstance(state, dict) or set(state) != _STATE_KEYS:
             raise ValueError("set_state() takes a dict returned by KartEnv.get_state().")
         self.race.set_kart(0, state["kart"])
-        restore_generator_state(self.np_random, state["rng_state"])
+        restore_generator_state(self.np_random, state[GENERATOR_KEY])
         self._done = bool(state["done"])
 
     def render(self) -> np.ndarray | None:

@@ -1,4 +1,4 @@
-"""The kart race, batched over N karts: falls, laps, reward, termination, and the expert.
+"""The kart race, batched over N karts: falls, laps, reward and termination.
 
 :class:`KartRace` holds the state of N karts on one track as arrays and steps them all with one
 call; :class:`~dagger_gym.envs.kart.KartEnv` is the race of one kart, and
@@ -20,9 +20,13 @@ import numpy as np
 
 from dagger_gym.envs.kart.camera import Camera
 from dagger_gym.envs.kart.dynamics import advance, lateral_offset, nearest_sample
+from dagger_gym.envs.kart.expert import pure_pursuit
 from dagger_gym.envs.kart.track import Track
 
-__all__ = ["KartRace", "RaceConfig"]
+__all__ = ["MAX_STEPS", "KartRace", "RaceConfig"]
+
+MAX_STEPS = 2000
+"""The default horizon (steps); ``DaggerGym/Kart-v0`` registers it as ``max_episode_steps``."""
 
 
 @dataclass(frozen=True)
@@ -43,7 +47,7 @@ class RaceConfig:
     """Standard deviation (radians) of a start's heading error."""
     respawn_distance: float = 2.0
     """Metres behind the fall point where a fallen kart is put back on the centre line."""
-    max_steps: int = 2000
+    max_steps: int = MAX_STEPS
     """Steps before an episode is truncated."""
     lookahead: float = 6.0
     """The expert's pure-pursuit lookahead distance along the centre line (metres)."""
@@ -149,17 +153,19 @@ class KartRace:
         return self.camera.images(self.positions, self.headings)
 
     def expert_actions(self) -> np.ndarray:
-        """Pure pursuit on the centre line from the true pose: steering, shape (N,).
+        """The expert's steering commands, shape (N,), from the true poses.
 
-        The target is the centre-line point ``lookahead`` metres ahead of the kart's nearest
-        sample; the arc through it tangent to the heading has curvature ``2 y / d^2`` (``y``
-        the target's lateral offset in the kart's frame, ``d`` its distance), and the command
-        is that curvature times the minimum turn radius, clipped to [-1, 1].
+        :func:`~dagger_gym.envs.kart.expert.pure_pursuit` toward the centre-line point
+        ``lookahead`` metres ahead of each kart's nearest sample.
         """
-        target = self.track.points[(self.indices + self._lookahead_samples) % self.track.n_samples]
-        local = (target - self.positions) * np.exp(-1j * self.headings)
-        curvature = 2.0 * local.imag / np.maximum(np.abs(local) ** 2, 1e-9)
-        return np.minimum(np.maximum(curvature * self.config.min_turn_radius, -1.0), 1.0)
+        return pure_pursuit(
+            self.track,
+            self.positions,
+            self.headings,
+            self.indices,
+            self._lookahead_samples,
+            self.config.min_turn_radius,
+        )
 
     def lap_fraction(self, kart: int) -> float:
         """How much of a lap kart ``kart`` has covered (negative if it went backwards)."""

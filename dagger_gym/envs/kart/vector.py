@@ -26,7 +26,9 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 from stable_baselines3.common.vec_env import VecEnv
 
+from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state
 from dagger_gym.envs.kart.env import KartEnv, build_race
+from dagger_gym.info_keys import TASK_METRICS_KEY
 
 __all__ = ["KartVecEnv", "KartVectorEnv"]
 
@@ -39,7 +41,13 @@ class KartVectorEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     Args:
         num_envs: How many karts.
         render_mode: ``"rgb_array"`` (``render()`` returns one frame per kart) or None.
+        max_episode_steps: A time limit on top of ``max_steps``, as ``gymnasium.make``'s
+            ``TimeLimit`` adds to a single kart (``gymnasium.make_vec`` passes the registered
+            one); None for none.
         **kwargs: ``KartEnv``'s arguments (the track, image, rules), the same for every kart.
+
+    Raises:
+        ValueError: For a bad ``num_envs``, ``render_mode`` or ``max_episode_steps``.
     """
 
     metadata: dict[str, Any] = {
@@ -48,11 +56,26 @@ class KartVectorEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         "autoreset_mode": AutoresetMode.SAME_STEP,
     }
 
-    def __init__(self, num_envs: int, render_mode: str | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        num_envs: int,
+        render_mode: str | None = None,
+        max_episode_steps: int | None = None,
+        **kwargs: Any,
+    ) -> None:
         if isinstance(num_envs, bool) or int(num_envs) < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}.")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"The batched kart renders 'rgb_array' or None, got {render_mode!r}.")
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, (int, np.integer))
+            or max_episode_steps < 1
+        ):
+            raise ValueError(
+                f"max_episode_steps must be None or a positive integer, got {max_episode_steps!r}."
+            )
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
         self.env_kwargs = dict(kwargs)
@@ -123,6 +146,9 @@ class KartVectorEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self.race.require_started()
         steering = self.steering_actions.steering(actions, self.num_envs)
         rewards, fell, terminated, truncated = self.race.step(steering)
+        if self.max_episode_steps is not None:
+            # TimeLimit's rule: the limit truncates even an episode that terminates there.
+            truncated = truncated | (self.race.steps >= self.max_episode_steps)
         self.returns += rewards
         observations = self.race.observe()
         ended = np.flatnonzero(terminated | truncated)
@@ -140,7 +166,7 @@ class KartVectorEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         return {
             "falls": int(race.falls[kart]),
             "lap_fraction": race.lap_fraction(kart),
-            "task_metrics": race.task_metrics(kart),
+            TASK_METRICS_KEY: race.task_metrics(kart),
             "episode": {
                 "r": float(self.returns[kart]),
                 "l": int(race.steps[kart]),
@@ -180,7 +206,7 @@ class KartVectorEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         return {
             "kart": self.race.get_kart(kart),
             "done": not bool(self.race.started[kart]),
-            "rng_state": None if rng is None else copy.deepcopy(rng.bit_generator.state),
+            GENERATOR_KEY: None if rng is None else generator_state(rng),
         }
 
     def set_state(self, kart: int, state: dict[str, Any]) -> None:
@@ -189,12 +215,12 @@ class KartVectorEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         Raises:
             ValueError: If the state does not fit.
         """
-        if not isinstance(state, dict) or set(state) != {"kart", "done", "rng_state"}:
+        if not isinstance(state, dict) or set(state) != {"kart", "done", GENERATOR_KEY}:
             raise ValueError("set_state() takes a dict returned by get_state() of a Kart env.")
         self.race.set_kart(kart, state["kart"])
-        if state["rng_state"] is not None:
+        if state[GENERATOR_KEY] is not None:
             rng = self.rngs[kart] or seeding.np_random(0)[0]
-            rng.bit_generator.state = copy.deepcopy(state["rng_state"])
+            rng.bit_generator.state = copy.deepcopy(state[GENERATOR_KEY])
             self.rngs[kart] = rng
         self._expert = None
 
@@ -266,7 +292,7 @@ class KartVecEnv(VecEnv):
         if not isinstance(karts, KartVectorEnv):
             raise TypeError(f"KartVecEnv wraps a KartVectorEnv, got {type(karts).__name__}.")
         self.karts = karts
-        self.single_spec = _single_spec(karts.env_kwargs)
+        self.single_spec = _single_spec(karts.env_kwargs, karts.max_episode_steps)
         self._views = [_KartView(self, i) for i in range(karts.num_envs)]
         self._actions: np.ndarray | None = None
         super().__init__(karts.num_envs, karts.single_observation_space, karts.single_action_space)
@@ -301,7 +327,7 @@ class KartVecEnv(VecEnv):
         ]
         for row, kart in enumerate(ended.tolist()):
             info = {**self.karts.final_infos[kart], "fell": bool(fell[kart])}
-            info["TimeLimit.truncated"] = bool(truncated[kart])
+            info["TimeLimit.truncated"] = bool(truncated[kart] and not terminated[kart])
             info["terminal_observation"] = finals[row]
             infos[kart] = info
             self.reset_infos[kart] = {"falls": 0, "fell": False, "lap_fraction": 0.0}
@@ -345,8 +371,15 @@ class KartVecEnv(VecEnv):
         return [] if frames is None else list(frames)
 
 
-def _single_spec(kwargs: dict[str, Any]) -> gym.envs.registration.EnvSpec | None:
-    """The single kart's spec, with the batch's arguments (for the trainers' evaluation env)."""
+def _single_spec(
+    kwargs: dict[str, Any], max_episode_steps: int | None
+) -> gym.envs.registration.EnvSpec | None:
+    """The single kart's spec, with the batch's arguments (for the trainers' evaluation env).
+
+    Its ``max_episode_steps`` is the batch's time limit, or the registered one without.
+    """
     if KART_ID not in gym.registry:
         return None
-    return dataclasses.replace(gym.spec(KART_ID), kwargs=dict(kwargs))
+    registered = gym.spec(KART_ID)
+    limit = registered.max_episode_steps if max_episode_steps is None else max_episode_steps
+    return dataclasses.replace(registered, kwargs=dict(kwargs), max_episode_steps=limit)

@@ -4,7 +4,7 @@ The dynamics are the tables themselves: ``transition_matrix[s, a, s']`` and the 
 transition ``transition_cost[s, a, s']`` (a reward is minus a cost). The tables describe the
 *continuing* chain the optimal values refer to: where an episode terminates, the terminal
 state's row is the reset distribution, so that a learner which treats a reset as the terminal
-state's transition (as :class:`~dagger_gym.trainers.optimistic.OptimisticSysID` does) learns
+state's transition (as :class:`~dagger_gym.trainers.sysid.optimistic.OptimisticSysID` does) learns
 exactly this chain.
 """
 
@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import copy
 from functools import cached_property
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 
 from dagger_gym.control.mdp import policy_average_cost, relative_value_iteration
-from dagger_gym.envs.cloning import restore_generator_state
+from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
+from dagger_gym.envs.mdp.render import CELL_PIXELS, draw_cells
 
 __all__ = ["TabularMDPEnv"]
 
@@ -44,7 +45,11 @@ class TabularMDPEnv(gym.Env[np.int64, int]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array", "ansi"], "render_fps": 4}
-    cell_pixels = 24
+    cell_pixels = CELL_PIXELS
+    task_metric_keys: ClassVar[tuple[str, ...]] = ()
+    """Empty: the episodes end by the registered time limit, outside the env, so none ends here."""
+    smoke_test_kwargs: ClassVar[dict[str, Any]] = {}
+    """Arguments for short episodes that need no external data (the registry-wide tests)."""
 
     def __init__(
         self,
@@ -183,24 +188,11 @@ class TabularMDPEnv(gym.Env[np.int64, int]):
             return f"state {self._state}\n"
         if self.render_mode != "rgb_array":
             return None
-        rows, columns = self.layout
-        colours = np.full((self.n_states, 3), 235, dtype=np.uint8)
-        colours[self.terminal] = (120, 200, 120)
-        if self._state is not None:
-            colours[self._state] = (40, 60, 160)
-        grid = np.full((rows * columns, 3), 255, dtype=np.uint8)
-        grid[: self.n_states] = colours
-        image = (
-            grid.reshape(rows, columns, 3).repeat(self.cell_pixels, 0).repeat(self.cell_pixels, 1)
-        )
-        image[:: self.cell_pixels] = image[:, :: self.cell_pixels] = 150  # cell borders
-        return image
+        return draw_cells(self.layout, self.terminal, self._state, self.cell_pixels)
 
     def get_state(self) -> dict[str, Any]:
         """A snapshot of the state and the random generator, for :meth:`set_state`."""
-        return copy.deepcopy(
-            {"state": self._state, "rng_state": self.np_random.bit_generator.state}
-        )
+        return copy.deepcopy({"state": self._state, GENERATOR_KEY: generator_state(self.np_random)})
 
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore a snapshot from :meth:`get_state` (of this env or one built the same way).
@@ -208,10 +200,10 @@ class TabularMDPEnv(gym.Env[np.int64, int]):
         Raises:
             ValueError: If the snapshot does not fit this env.
         """
-        if not isinstance(state, dict) or set(state) != {"state", "rng_state"}:
+        if not isinstance(state, dict) or set(state) != {"state", GENERATOR_KEY}:
             raise ValueError("set_state() takes a dict returned by get_state() of this env.")
         value = state["state"]
         if value is not None and not 0 <= int(value) < self.n_states:
             raise ValueError(f"The snapshot's state {value} is not in [0, {self.n_states}).")
-        restore_generator_state(self.np_random, state["rng_state"])
+        restore_generator_state(self.np_random, state[GENERATOR_KEY])
         self._state = None if value is None else int(value)

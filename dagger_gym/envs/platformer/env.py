@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import copy
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from dagger_gym.envs.cloning import restore_generator_state
+from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
 from dagger_gym.envs.platformer.features import (
     N_ACTIONS_KEPT,
     N_FRAMES,
@@ -30,11 +29,14 @@ from dagger_gym.envs.platformer.physics import (
 from dagger_gym.envs.platformer.planner import ACTIONS, BeamPlanner
 from dagger_gym.envs.platformer.render import draw_view
 from dagger_gym.envs.platformer.stage import SUBUNITS, TILE_UNITS, Stage, generate_stage
+from dagger_gym.info_keys import TASK_METRICS_KEY
 
 __all__ = ["PlatformerEnv"]
 
 _WEIGHTS = np.array([1, 2, 4, 8], dtype=np.int64)
-_STATE_KEYS = frozenset({"config", "stage_seed", "physics", "frames", "actions", "steps", "rng"})
+_STATE_KEYS = frozenset(
+    {"config", "stage_seed", "physics", "frames", "actions", "steps", GENERATOR_KEY}
+)
 
 
 def _positive_int(name: str, value: Any, minimum: int = 1) -> int:
@@ -98,10 +100,12 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Episode End
 
-    Terminated on death (touching an enemy other than by stomping it, or falling into a pit)
-    or on reaching the goal; truncated after ``max_steps`` decisions (300 = the reference's
-    60 s). Every ``info`` holds ``"distance"`` (units, 0 to ``stage_length``), ``"finished"``
-    and ``"dead"``; the last one also ``"task_metrics": {"distance", "finished"}``.
+    Terminated on death (touching an enemy other than by stomping it, or falling into a pit) or on
+    reaching the goal; truncated after ``max_steps`` decisions (300 = the reference's 60 s), which
+    the id registers as ``max_episode_steps`` (a longer episode needs both: ``gymnasium.make(id,
+    max_steps=n, max_episode_steps=n)``). Every ``info`` holds ``"distance"`` (units, 0 to
+    ``stage_length``), ``"finished"`` and ``"dead"``; the last one also ``"task_metrics":
+    {"distance", "finished"}``.
 
     ## Arguments
 
@@ -132,6 +136,10 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 5}
+    task_metric_keys: ClassVar[tuple[str, ...]] = ("distance", "finished")
+    """The keys of ``info["task_metrics"]`` at an episode's end."""
+    smoke_test_kwargs: ClassVar[dict[str, Any]] = {"stage_length": 400, "max_steps": 40}
+    """Arguments for short episodes that need no external data (the registry-wide tests)."""
 
     def __init__(
         self,
@@ -305,7 +313,7 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
         terminated = info["finished"] or info["dead"]
         truncated = not terminated and self._steps >= self.max_steps
         if terminated or truncated:
-            info["task_metrics"] = {
+            info[TASK_METRICS_KEY] = {
                 "distance": info["distance"],
                 "finished": float(info["finished"]),
             }
@@ -336,7 +344,7 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
             "frames": tuple(frame.copy() for frame in self._frames),
             "actions": self._actions,
             "steps": self._steps,
-            "rng": copy.deepcopy(self.np_random.bit_generator.state),
+            GENERATOR_KEY: generator_state(self.np_random),
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -351,7 +359,7 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
                 "set_state() takes a dict returned by PlatformerEnv.get_state() of an env built "
                 "with the same difficulty, stage_length, grid_size and max_steps."
             )
-        restore_generator_state(self.np_random, state["rng"])
+        restore_generator_state(self.np_random, state[GENERATOR_KEY])
         if state["stage_seed"] is not None:
             self._load_stage(int(state["stage_seed"]))
         self._physics = state["physics"]

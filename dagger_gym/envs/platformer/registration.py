@@ -1,16 +1,22 @@
-"""Registration of the platformer's ids (called by :func:`dagger_gym.envs.register_envs`)."""
+"""Registration of the platformer's id (called by :func:`dagger_gym.envs.register_envs`)."""
 
 from __future__ import annotations
 
-import gymnasium as gym
+from dagger_gym.envs.registry import TaskRegistration, register_tasks, task_ids
 
-__all__ = ["register"]
+__all__ = ["IDS", "TASKS", "register"]
+
+TASKS = (
+    TaskRegistration(
+        env_id="DaggerGym/Platformer-v0",
+        entry_point="dagger_gym.envs.platformer.env:PlatformerEnv",
+        max_episode_steps=300,  # PlatformerEnv's default max_steps
+    ),
+)
+"""The platformer's id."""
+IDS = task_ids(TASKS)
 
 
 def register() -> None:
     """Register ``DaggerGym/Platformer-v0``; calling it twice is harmless."""
-    if "DaggerGym/Platformer-v0" not in gym.registry:
-        gym.register(
-            id="DaggerGym/Platformer-v0",
-            entry_point="dagger_gym.envs.platformer:PlatformerEnv",
-        )
+    register_tasks(TASKS)

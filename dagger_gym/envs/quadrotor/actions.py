@@ -4,7 +4,9 @@ The reference's drone (Ross et al., ICRA 2013; reference §5.5.1) steers with a 
 lateral velocity. Learners that need a finite set of actions (SEARN's and AggreVaTe's
 cost-sensitive classifiers, reference §3.4) get ``discrete_lateral=K``: ``Discrete(K)``,
 action ``k`` commanding ``-1 + 2 k / (K - 1)`` of the maximum lateral speed, and the expert's
-label the value nearest its continuous command (as the kart's ``discrete_steering``).
+label the value nearest its continuous command. The mapping is
+:class:`~dagger_gym.envs.discrete_actions.CommandActions`, shared with the kart's
+``discrete_steering``; this module names it for the drone, one action at a time.
 """
 
 from __future__ import annotations
@@ -12,12 +14,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
+
+from dagger_gym.envs.discrete_actions import CommandActions
 
 __all__ = ["LateralActions"]
 
 
-class LateralActions:
+class LateralActions(CommandActions):
     """Converts actions to lateral velocity commands and the expert's commands to actions.
 
     Args:
@@ -28,24 +31,12 @@ class LateralActions:
         ValueError: For a ``discrete_lateral`` that is not None or an integer >= 2.
     """
 
+    argument = "discrete_lateral"
+    continuous_name = "a continuous lateral velocity"
+    values_name = "lateral velocity values"
+
     def __init__(self, discrete_lateral: int | None = None) -> None:
-        if discrete_lateral is not None and (
-            isinstance(discrete_lateral, bool)
-            or not isinstance(discrete_lateral, int | np.integer)
-            or discrete_lateral < 2
-        ):
-            raise ValueError(
-                "discrete_lateral is None (a continuous lateral velocity) or the number of "
-                f"lateral velocity values, an integer >= 2 such as 7; got {discrete_lateral!r}."
-            )
-        self.discrete = discrete_lateral is not None
-        self.levels = np.linspace(-1.0, 1.0, int(discrete_lateral or 2))
-        """The command of each discrete action, in units of the maximum lateral speed."""
-        self.space: spaces.Space[Any] = (
-            spaces.Discrete(int(discrete_lateral))
-            if self.discrete
-            else spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
-        )
+        super().__init__(discrete_lateral)
 
     def command(self, action: Any) -> float:
         """The lateral velocity command of ``action``, in [-1, 1] (continuous ones clipped).
@@ -53,25 +44,7 @@ class LateralActions:
         Raises:
             ValueError: For an action of the wrong shape, not finite, or outside ``Discrete(K)``.
         """
-        if not self.discrete:
-            values = np.asarray(action, dtype=float).reshape(-1)
-            if values.shape != (1,) or not np.isfinite(values).all():
-                raise ValueError(
-                    f"The action must be 1 finite number (the action space is {self.space}), "
-                    f"got {action!r}."
-                )
-            return float(np.clip(values[0], -1.0, 1.0))
-        index = np.asarray(action).reshape(-1)
-        if (
-            index.shape != (1,)
-            or not np.issubdtype(index.dtype, np.integer)
-            or not 0 <= index[0] < self.levels.size
-        ):
-            raise ValueError(
-                f"With discrete_lateral={self.levels.size} an action is an integer in "
-                f"0..{self.levels.size - 1}; got {action!r}."
-            )
-        return float(self.levels[int(index[0])])
+        return float(np.clip(self.commands(action, 1)[0], -1.0, 1.0))
 
     def label(self, command: float) -> Any:
         """The action nearest the command ``command`` (in [-1, 1]): the expert's label.
@@ -80,7 +53,4 @@ class LateralActions:
             float32 of shape (1,) for a continuous lateral velocity, an int64 scalar for
             discrete ones.
         """
-        if not self.discrete:
-            return np.array([command], dtype=np.float32)
-        step = 2.0 / (self.levels.size - 1)
-        return np.int64(np.rint((np.clip(command, -1.0, 1.0) + 1.0) / step))
+        return self.labels(np.array([command]))[0]

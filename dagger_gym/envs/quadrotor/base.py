@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import copy
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 
-from dagger_gym.envs.cloning import restore_generator_state
+from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
 from dagger_gym.envs.quadrotor.sim import QuadrotorSim
 
 __all__ = ["QuadrotorBase", "check_positive", "check_steps"]
@@ -34,11 +34,16 @@ def check_steps(name: str, value: object, minimum: int = 1) -> int:
 class QuadrotorBase(gym.Env[np.ndarray, np.ndarray]):
     """The quadrotor's episode bookkeeping; subclasses say what the task is.
 
-    Subclasses set ``self.sim``, the spaces, and implement ``_start``, ``_observe``,
-    ``_task_state``/``_restore_task`` (their own Python state, for cloning) and ``_draw``.
+    Subclasses set ``self.sim``, the spaces and ``task_metric_keys``, and implement
+    ``reset``, ``step``, ``_observe``, ``_task_state``/``_restore_task`` (their own Python
+    state, for cloning) and ``_draw`` (with :mod:`~dagger_gym.envs.quadrotor.render`).
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 50}
+    smoke_test_kwargs: ClassVar[dict[str, Any]] = {}
+    """Arguments for short episodes that need no external data (the registry-wide tests)."""
+    task_metric_keys: tuple[str, ...]
+    """The keys of ``info["task_metrics"]`` at an episode's end (set by each task)."""
     sim: QuadrotorSim
 
     def _init_common(self, max_steps: object, render_mode: str | None) -> None:
@@ -82,7 +87,7 @@ class QuadrotorBase(gym.Env[np.ndarray, np.ndarray]):
             "task": copy.deepcopy(self._task_state()),
             "steps": self.steps,
             "done": self._done,
-            "rng_state": copy.deepcopy(self.np_random.bit_generator.state),
+            GENERATOR_KEY: generator_state(self.np_random),
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -91,14 +96,14 @@ class QuadrotorBase(gym.Env[np.ndarray, np.ndarray]):
         Raises:
             ValueError: If the state does not fit this env.
         """
-        keys = {"sim", "task", "steps", "done", "rng_state"}
+        keys = {"sim", "task", "steps", "done", GENERATOR_KEY}
         if not isinstance(state, dict) or set(state) != keys:
             raise ValueError(
                 f"set_state() takes a dict returned by {type(self).__name__}.get_state()."
             )
         self.sim.set_state(state["sim"])
         self._restore_task(copy.deepcopy(state["task"]))
-        restore_generator_state(self.np_random, state["rng_state"])
+        restore_generator_state(self.np_random, state[GENERATOR_KEY])
         self.steps = int(state["steps"])
         self._done = bool(state["done"])
 

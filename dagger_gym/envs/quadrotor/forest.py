@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -13,8 +13,9 @@ from dagger_gym.envs.quadrotor.base import QuadrotorBase, check_positive, check_
 from dagger_gym.envs.quadrotor.control import attitude_command, euler_angles
 from dagger_gym.envs.quadrotor.model import BODY_RADIUS, CONTROL_PERIOD
 from dagger_gym.envs.quadrotor.planner import ForestPlanner, make_forest
-from dagger_gym.envs.quadrotor.render import Canvas
+from dagger_gym.envs.quadrotor.render import draw_forest
 from dagger_gym.envs.quadrotor.sim import QuadrotorSim
+from dagger_gym.info_keys import TASK_METRICS_KEY
 
 __all__ = ["COLLISION_PENALTY", "QuadrotorForestEnv"]
 
@@ -75,7 +76,10 @@ class QuadrotorForestEnv(QuadrotorBase):
     Terminated when the drone touches a tree (a collision: the horizontal distance from its
     centre to a tree's axis below ``tree_radius`` + 0.17 m, the drone's radius, checked after
     every control step, in which it moves under 5 cm), leaves the corridor, or crosses the
-    goal line; truncated after ``max_steps`` (default: twice the time to the goal). At the end
+    goal line; truncated after ``max_steps`` (default: twice the time to the goal, 2,000 steps
+    for the default forest, which the id registers as ``max_episode_steps``; a longer or slower
+    flight needs both: ``gymnasium.make(id, forest_length=60, max_episode_steps=4000)``). At the
+    end
     ``info["task_metrics"]`` holds ``"distance"`` (forward distance flown, m),
     ``"collisions"`` (1.0 if the episode ended on a tree, else 0.0),
     ``"distance_per_collision"`` (distance / max(collisions, 1): over many episodes, report
@@ -99,6 +103,14 @@ class QuadrotorForestEnv(QuadrotorBase):
 
     - v0: Initial version.
     """
+
+    task_metric_keys: ClassVar[tuple[str, ...]] = (
+        "distance",
+        "collisions",
+        "distance_per_collision",
+        "success",
+    )
+    """The keys of ``info["task_metrics"]`` at an episode's end."""
 
     def __init__(
         self,
@@ -222,7 +234,7 @@ class QuadrotorForestEnv(QuadrotorBase):
         if terminated or truncated:
             self._done = True
             collisions = 1.0 if collided else 0.0
-            info["task_metrics"] = {
+            info[TASK_METRICS_KEY] = {
                 "distance": x,
                 "collisions": collisions,
                 "distance_per_collision": x / max(collisions, 1.0),
@@ -265,20 +277,7 @@ class QuadrotorForestEnv(QuadrotorBase):
         return state
 
     def _draw(self) -> np.ndarray:
-        half = self.corridor_half_width + 1.5
-        canvas = Canvas((-1.0, self.forest_length + 1.0), (-half, half), 20.0)
-        for edge in (-self.corridor_half_width, self.corridor_half_width):
-            canvas.line((-1.0, edge), (self.forest_length + 1.0, edge), (150, 150, 150))
-        canvas.line((self.forest_length, -half), (self.forest_length, half), (40, 170, 40))
-        sim = self.sim
-        x, y = float(sim.position[0]), float(sim.position[1])
-        ranges = sim.ranges()
-        for k in range(self.n_rays):
-            site = sim.data.site_xmat[sim.model.site(f"ray{k}").id].reshape(3, 3)[:, 2]
-            distance = ranges[k] if 0 <= ranges[k] <= self.max_range else self.max_range
-            end = (x + distance * site[0], y + distance * site[1])
-            canvas.line((x, y), end, (230, 160, 60) if ranges[k] >= 0 else (200, 200, 200))
-        for tx, ty in self.trees:
-            canvas.disc(tx, ty, self.tree_radius, (110, 75, 40))
-        canvas.drone(x, y, euler_angles(sim.data.qpos[3:7])[2], BODY_RADIUS)
-        return canvas.image
+        return draw_forest(
+            self.sim, self.trees, self.tree_radius, self.forest_length,
+            self.corridor_half_width, self.max_range,
+        )  # fmt: skip

@@ -8,24 +8,31 @@ import numpy as np
 from gymnasium import spaces
 
 from dagger_gym.envs.quadrotor.base import QuadrotorBase, check_positive, check_steps
-from dagger_gym.envs.quadrotor.control import (
-    MAX_COLLECTIVE,
-    MAX_RATE,
-    attitude_command,
-    euler_angles,
+from dagger_gym.envs.quadrotor.control import MAX_COLLECTIVE, MAX_RATE
+from dagger_gym.envs.quadrotor.expert import (
+    MAX_POSITION_ERROR,
+    POSITION_GAIN,
+    VELOCITY_GAIN,
+    hover_action,
 )
-from dagger_gym.envs.quadrotor.model import BODY_RADIUS
-from dagger_gym.envs.quadrotor.render import Canvas
+from dagger_gym.envs.quadrotor.render import draw_hover
 from dagger_gym.envs.quadrotor.sim import QuadrotorSim
+from dagger_gym.info_keys import TASK_METRICS_KEY
 
-__all__ = ["HOVER_TARGET", "QuadrotorHoverEnv"]
+# The expert's gains moved to expert.py; they are still importable from here.
+__all__ = [
+    "HOVER_TARGET",
+    "MAX_POSITION_ERROR",
+    "POSITION_GAIN",
+    "VELOCITY_GAIN",
+    "QuadrotorHoverEnv",
+]
 
 HOVER_TARGET = (0.0, 0.0, 1.5)
 HOLD_STEPS = 50
 """Hover is held when the position error stays below ``hold_radius`` for the last 1 s."""
 FLIGHT_BOX = ((-3.5, -3.5, 0.1), (3.5, 3.5, 4.0))
 """Leaving this box (m), or flipping over, ends the episode as a failure."""
-POSITION_GAIN, VELOCITY_GAIN, MAX_POSITION_ERROR = 2.5, 2.5, 1.5
 
 
 class QuadrotorHoverEnv(QuadrotorBase):
@@ -66,11 +73,11 @@ class QuadrotorHoverEnv(QuadrotorBase):
     ## Episode End
 
     Terminated on a failure (leaving the box [-3.5, 3.5]^2 x [0.1, 4] m, or flipping over) or, for
-    waypoints, when the last one is reached; truncated after ``max_steps`` (250 for hover,
-    750 for waypoints). ``info["task_metrics"]``: hover: ``"success"`` (1.0 if the error
-    stayed below ``hold_radius``, 0.1 m, over the last 50 steps) and
-    ``"mean_position_error"``; waypoints: ``"success"`` (all reached) and
-    ``"waypoints_reached"``.
+    waypoints, when the last one is reached; truncated after ``max_steps`` (250 for hover, 750 for
+    waypoints), which the ids register as ``max_episode_steps`` (a longer episode needs both:
+    ``gymnasium.make(id, max_steps=n, max_episode_steps=n)``). ``info["task_metrics"]``: hover:
+    ``"success"`` (1.0 if the error stayed below ``hold_radius``, 0.1 m, over the last 50 steps) and
+    ``"mean_position_error"``; waypoints: ``"success"`` (all reached) and ``"waypoints_reached"``.
 
     ## Arguments
 
@@ -103,6 +110,11 @@ class QuadrotorHoverEnv(QuadrotorBase):
         self.hold_radius = check_positive("hold_radius", hold_radius)
         self.reach_radius = check_positive("reach_radius", reach_radius)
         self.n_waypoints = check_steps("n_waypoints", n_waypoints)
+        self.task_metric_keys = (
+            ("success", "mean_position_error")
+            if task == "hover"
+            else ("success", "waypoints_reached")
+        )
         self._init_common((250 if task == "hover" else 750) if max_steps is None else max_steps,
                           render_mode)  # fmt: skip
         self.sim = QuadrotorSim()
@@ -189,7 +201,7 @@ class QuadrotorHoverEnv(QuadrotorBase):
         info: dict[str, Any] = {"position_error": error}
         if terminated or truncated:
             self._done = True
-            info["task_metrics"] = self._metrics(failed)
+            info[TASK_METRICS_KEY] = self._metrics(failed)
         return self._observe(), float(reward), terminated, truncated, info
 
     def _metrics(self, failed: bool) -> dict[str, float]:
@@ -205,16 +217,12 @@ class QuadrotorHoverEnv(QuadrotorBase):
         }
 
     def expert_action(self) -> np.ndarray:
-        """The privileged expert: the geometric controller on the true state, shape (4,)."""
+        """The privileged expert: the geometric controller on the true state, shape (4,).
+
+        See :func:`~dagger_gym.envs.quadrotor.expert.hover_action`.
+        """
         sim = self.sim
-        error = self.target - sim.position
-        distance = float(np.linalg.norm(error))
-        if distance > MAX_POSITION_ERROR:  # limits the speed toward far waypoints
-            error = error * (MAX_POSITION_ERROR / distance)
-        acceleration = POSITION_GAIN * error - VELOCITY_GAIN * sim.velocity
-        thrust, rates = attitude_command(acceleration, sim.data.qpos[3:7])
-        action = np.array((2.0 * thrust / MAX_COLLECTIVE - 1.0, *(r / MAX_RATE for r in rates)))
-        return np.clip(action, -1.0, 1.0).astype(np.float32)
+        return hover_action(self.target, sim.position, sim.velocity, sim.data.qpos[3:7])
 
     def _task_state(self) -> dict[str, Any]:
         return {"waypoints": self.waypoints, "reached": self.reached, "errors": self.errors}
@@ -225,23 +233,4 @@ class QuadrotorHoverEnv(QuadrotorBase):
         self.errors = list(state["errors"])
 
     def _draw(self) -> np.ndarray:
-        position = self.sim.position
-        yaw = euler_angles(self.sim.data.qpos[3:7])[2]
-        top = Canvas((-3.0, 3.0), (-3.0, 3.0), 50.0)  # x right, y up
-        side = Canvas((-3.0, 3.0), (0.0, 3.5), 50.0)  # x right, z up
-        for index, point in enumerate(self.waypoints):
-            colour = (60, 170, 60) if index < self.reached else (210, 40, 40)
-            top.disc(point[0], point[1], 0.06, colour)
-            side.disc(point[0], point[2], 0.06, colour)
-        top.drone(float(position[0]), float(position[1]), yaw, BODY_RADIUS)
-        side.line((-3.0, 0.02), (3.0, 0.02), (90, 90, 90))
-        tilt = self.sim.rotation()[:, 0]
-        x, z = float(position[0]), float(position[2])
-        reach = 1.6 * BODY_RADIUS
-        arm = (reach * tilt[0], reach * tilt[2])
-        side.line((x - arm[0], z - arm[1]), (x + arm[0], z + arm[1]), (40, 60, 200))
-        side.disc(x, z, 0.05, (40, 60, 200))
-        gap = np.full(
-            (top.image.shape[0] - side.image.shape[0], side.image.shape[1], 3), 255, np.uint8
-        )
-        return np.concatenate((top.image, np.concatenate((side.image, gap), axis=0)), axis=1)
+        return draw_hover(self.sim, self.waypoints, self.reached)

@@ -9,24 +9,33 @@ ids out would make the same call fail with Gymnasium's "doesn't exist", which re
 
 from __future__ import annotations
 
-import gymnasium as gym
+from dagger_gym.envs.registry import TaskRegistration, register_tasks, task_ids
 
-__all__ = ["IDS", "register"]
+__all__ = ["IDS", "TASKS", "register"]
 
-IDS = {
-    "DaggerGym/QuadrotorHover-v0": ("dagger_gym.envs.quadrotor.hover:QuadrotorHoverEnv", "hover"),
-    "DaggerGym/QuadrotorWaypoints-v0": (
-        "dagger_gym.envs.quadrotor.hover:QuadrotorHoverEnv",
-        "waypoints",
+TASKS = (
+    TaskRegistration(
+        env_id="DaggerGym/QuadrotorHover-v0",
+        entry_point="dagger_gym.envs.quadrotor.hover:QuadrotorHoverEnv",
+        max_episode_steps=250,  # hover's default max_steps
+        kwargs={"task": "hover"},
     ),
-    "DaggerGym/QuadrotorForest-v0": ("dagger_gym.envs.quadrotor.forest:QuadrotorForestEnv", None),
-}
+    TaskRegistration(
+        env_id="DaggerGym/QuadrotorWaypoints-v0",
+        entry_point="dagger_gym.envs.quadrotor.hover:QuadrotorHoverEnv",
+        max_episode_steps=750,  # waypoints' default max_steps
+        kwargs={"task": "waypoints"},
+    ),
+    TaskRegistration(
+        env_id="DaggerGym/QuadrotorForest-v0",
+        entry_point="dagger_gym.envs.quadrotor.forest:QuadrotorForestEnv",
+        max_episode_steps=2000,  # twice the time to the goal of the default 30 m forest
+    ),
+)
+"""The hover, waypoints and forest ids."""
+IDS = task_ids(TASKS)
 
 
 def register() -> None:
     """Register the hover, waypoints and forest ids; calling it twice is harmless."""
-    for env_id, (entry_point, task) in IDS.items():
-        if env_id not in gym.registry:
-            gym.register(
-                id=env_id, entry_point=entry_point, kwargs={} if task is None else {"task": task}
-            )
+    register_tasks(TASKS)

@@ -7,9 +7,17 @@ numpy from the simulator's state instead: the same picture on every machine, and
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-__all__ = ["Canvas"]
+from dagger_gym.envs.quadrotor.control import euler_angles
+from dagger_gym.envs.quadrotor.model import BODY_RADIUS
+
+if TYPE_CHECKING:  # the simulation needs MuJoCo; drawing only reads its state
+    from dagger_gym.envs.quadrotor.sim import QuadrotorSim
+
+__all__ = ["Canvas", "draw_forest", "draw_hover"]
 
 BACKGROUND = (235, 240, 230)
 
@@ -72,3 +80,68 @@ class Canvas:
         self.disc(x, y, radius, (40, 60, 200))
         tip = (x + 1.6 * radius * np.cos(yaw), y + 1.6 * radius * np.sin(yaw))
         self.line((x, y), tip, (250, 250, 250))
+
+
+def draw_hover(sim: QuadrotorSim, waypoints: np.ndarray, reached: int) -> np.ndarray:
+    """The hover and waypoints frame: from above (left) and from the side (right).
+
+    Args:
+        sim: The simulation, read only.
+        waypoints: The targets, shape (n, 3); the first ``reached`` are drawn green, the
+            others red.
+        reached: How many waypoints were reached.
+    """
+    position = sim.position
+    yaw = euler_angles(sim.data.qpos[3:7])[2]
+    top = Canvas((-3.0, 3.0), (-3.0, 3.0), 50.0)  # x right, y up
+    side = Canvas((-3.0, 3.0), (0.0, 3.5), 50.0)  # x right, z up
+    for index, point in enumerate(waypoints):
+        colour = (60, 170, 60) if index < reached else (210, 40, 40)
+        top.disc(point[0], point[1], 0.06, colour)
+        side.disc(point[0], point[2], 0.06, colour)
+    top.drone(float(position[0]), float(position[1]), yaw, BODY_RADIUS)
+    side.line((-3.0, 0.02), (3.0, 0.02), (90, 90, 90))
+    tilt = sim.rotation()[:, 0]
+    x, z = float(position[0]), float(position[2])
+    reach = 1.6 * BODY_RADIUS
+    arm = (reach * tilt[0], reach * tilt[2])
+    side.line((x - arm[0], z - arm[1]), (x + arm[0], z + arm[1]), (40, 60, 200))
+    side.disc(x, z, 0.05, (40, 60, 200))
+    gap = np.full((top.image.shape[0] - side.image.shape[0], side.image.shape[1], 3), 255, np.uint8)
+    return np.concatenate((top.image, np.concatenate((side.image, gap), axis=0)), axis=1)
+
+
+def draw_forest(
+    sim: QuadrotorSim,
+    trees: np.ndarray,
+    tree_radius: float,
+    forest_length: float,
+    corridor_half_width: float,
+    max_range: float,
+) -> np.ndarray:
+    """The forest from above: the corridor, the goal line, the trees, the rays and the drone.
+
+    Args:
+        sim: The simulation, read only (its rangefinders give the rays).
+        trees: The trees' positions, shape (n, 2).
+        tree_radius: Their radius (m).
+        forest_length: The goal line's x (m).
+        corridor_half_width: The corridor's half width (m).
+        max_range: The rangefinders' range (m): rays that hit nothing are drawn that long.
+    """
+    half = corridor_half_width + 1.5
+    canvas = Canvas((-1.0, forest_length + 1.0), (-half, half), 20.0)
+    for edge in (-corridor_half_width, corridor_half_width):
+        canvas.line((-1.0, edge), (forest_length + 1.0, edge), (150, 150, 150))
+    canvas.line((forest_length, -half), (forest_length, half), (40, 170, 40))
+    x, y = float(sim.position[0]), float(sim.position[1])
+    ranges = sim.ranges()
+    for k in range(sim.n_rays):
+        site = sim.data.site_xmat[sim.model.site(f"ray{k}").id].reshape(3, 3)[:, 2]
+        distance = ranges[k] if 0 <= ranges[k] <= max_range else max_range
+        end = (x + distance * site[0], y + distance * site[1])
+        canvas.line((x, y), end, (230, 160, 60) if ranges[k] >= 0 else (200, 200, 200))
+    for tx, ty in trees:
+        canvas.disc(tx, ty, tree_radius, (110, 75, 40))
+    canvas.drone(x, y, euler_angles(sim.data.qpos[3:7])[2], BODY_RADIUS)
+    return canvas.image

@@ -204,7 +204,5 @@ def convert_letter_data(
     destination = Path(dst)
     if destination.is_dir():
         destination = destination / "ocr_letters.npz"
-    temporary = destination.with_name(f".{destination.name}.tmp")
-    save_ocr(data, temporary)
-    os.replace(temporary, destination)
+    save_ocr(data, destination)  # atomically
     return destination, data

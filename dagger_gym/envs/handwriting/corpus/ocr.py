@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dagger_gym.atomic import atomic_file
 from dagger_gym.envs.handwriting.corpus.glyphs import FONT_3X5
 
 __all__ = [
@@ -321,7 +322,7 @@ def save_ocr(data: OCRData, path: str | os.PathLike[str]) -> Path:
         The path written.
     """
     path = Path(path)
-    with path.open("wb") as handle:
+    with atomic_file(path) as handle:  # a reader never sees half a corpus
         np.savez_compressed(handle, **_stored_arrays(data))
     return path
 

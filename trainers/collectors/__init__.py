@@ -1,0 +1,1 @@
+"""Collection: what the current predictor meets in a round, here (local) or on Ray workers."""

@@ -1,0 +1,1 @@
+"""The round loop every reduction shares: budget, rounds, best round, evaluation, logs, files."""

@@ -203,15 +203,23 @@ def signal_after(expert: Any, labels: int, path: Path, fail: bool = False) -> An
     return _Signal()
 
 
-def wait_for_file(path: Path, timeout: float = 60.0) -> str:
-    """The contents of ``path`` once it exists (polling), or AssertionError after ``timeout``."""
+def wait_for_file(path: Path, timeout: float = 60.0, running: Any = None) -> str | None:
+    """The contents of ``path`` once it exists (polling).
+
+    With ``running`` (a ``threading.Event`` set while the run that writes the file goes on),
+    the wait lasts exactly as long as that run, however slow a loaded machine makes it, and
+    returns None if the run ended without writing the file (the test's own assertions then say
+    what went wrong); without it, AssertionError after ``timeout`` seconds.
+    """
     import time
 
     deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
+    while running.is_set() if running is not None else time.monotonic() < deadline:
         if path.exists():
             text = path.read_text(encoding="utf-8")
             if text:
                 return text
         time.sleep(0.01)
+    if running is not None:
+        return None
     raise AssertionError(f"{path} did not appear within {timeout} s")

@@ -9,7 +9,7 @@ import pytest
 import yaml
 from support import run_cli
 
-from dagger_gym.trainers import ALGOS
+from dagger_gym.trainers import ALGOS, ImitationAlgorithm, SysIDAlgorithm
 
 
 def test_train_writes_the_whole_run_folder_then_eval_and_plot_read_it(tmp_path):
@@ -127,8 +127,8 @@ def test_export_writes_a_minari_dataset(tmp_path, monkeypatch):
     assert "mine/cartpole-v2" in again.stderr
 
 
-IMITATION = sorted(algo for algo in ALGOS if not algo.endswith("-sysid"))
-SYSID = sorted(algo for algo in ALGOS if algo.endswith("-sysid"))
+IMITATION = sorted(algo for algo in ALGOS if issubclass(ALGOS[algo], ImitationAlgorithm))
+SYSID = sorted(algo for algo in ALGOS if issubclass(ALGOS[algo], SysIDAlgorithm))
 
 
 @pytest.mark.parametrize("algo", IMITATION)
@@ -147,6 +147,23 @@ def test_every_trainer_is_reachable_from_the_cli(tmp_path, algo):
     assert (run / "model.zip").exists() and (run / "dataset.npz").exists()
     loaded = ALGOS[algo].load(run / "model.zip")
     assert loaded.predict(np.zeros(4, dtype=np.float32))[0] in (0, 1)
+
+
+def test_every_algorithm_is_a_trainer_of_one_family():
+    assert set(IMITATION) | set(SYSID) | {"optimistic-sysid"} == set(ALGOS)
+
+
+def test_optimistic_sysid_is_reachable_from_the_cli(tmp_path):
+    from dagger_gym.cli import main
+
+    argv = ["train", "--algo", "optimistic-sysid", "--env", "DaggerGym/RiverSwim-v0"]
+    argv += ["--n-timesteps", "500", "--log-folder", str(tmp_path), "--verbose", "0"]
+    assert main(argv) == 0
+    (model_file,) = (tmp_path / "optimistic-sysid").rglob("model.zip")
+    assert (model_file.parent / "dataset.npz").exists()
+    assert (model_file.parent / "learning_curve.png").exists()
+    loaded = ALGOS["optimistic-sysid"].load(model_file, "DaggerGym/RiverSwim-v0")
+    assert loaded.num_timesteps == 500 and loaded.counts.sum() == 500
 
 
 @pytest.mark.parametrize("algo", SYSID)

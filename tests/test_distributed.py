@@ -150,21 +150,35 @@ def _in_background(action: Any) -> threading.Thread:
     return thread
 
 
+def _kill_the_writer(marker: Path, running: threading.Event, killed: list[int]) -> None:
+    """SIGKILL the process that writes ``marker`` (its PID first), if it does while running."""
+    written = wait_for_file(marker, running=running)
+    if written is not None:
+        pid = int(written.split()[0])
+        os.kill(pid, signal.SIGKILL)  # a Ray worker of this test's cluster, by its PID
+        killed.append(pid)
+
+
+def _learn_while(model: DAgger, total: int, running: threading.Event) -> None:
+    """``model.learn(total)`` with ``running`` set for as long as it lasts (the faults' clock)."""
+    try:
+        model.learn(total)
+    finally:
+        running.clear()
+
+
 def test_a_worker_killed_by_its_pid_mid_round_is_replaced(cluster: Cluster, tmp_path: Path) -> None:
     marker = tmp_path / "marker"
     # 2 ms per label: a worker's 200 labels of a round take 0.4 s; the kill comes in round 2.
     slow = CostlyExpert(expert_for("CartPole-v1"), 0.002)
     model = _slow_dagger(tmp_path, signal_after(slow, labels=300, path=marker))
     killed: list[int] = []
+    running = threading.Event()
+    running.set()
 
-    def kill() -> None:
-        pid = int(wait_for_file(marker).split()[0])
-        os.kill(pid, signal.SIGKILL)
-        killed.append(pid)
-
-    thread = _in_background(kill)
-    model.learn(1_200)
-    thread.join(timeout=60)
+    thread = _in_background(lambda: _kill_the_writer(marker, running, killed))
+    _learn_while(model, 1_200, running)
+    thread.join()
     assert killed, "the worker was never killed"
     collector: RayCollector = model.collector
     assert collector.replacements.sum() == 1
@@ -179,17 +193,22 @@ def test_a_node_removed_mid_round_is_survived(cluster: Cluster, tmp_path: Path) 
     slow = CostlyExpert(expert_for("CartPole-v1"), 0.002)
     model = _slow_dagger(tmp_path, signal_after(slow, labels=300, path=marker))
     removed: list[str] = []
+    running = threading.Event()
+    running.set()
 
     def remove() -> None:
-        node_id = wait_for_file(marker).split()[1]
+        written = wait_for_file(marker, running=running)
+        if written is None:
+            return
+        node_id = written.split()[1]
         node = next(n for n in cluster.list_all_nodes() if n.node_id == node_id)
         assert node is not cluster.head_node
         cluster.remove_node(node)
         removed.append(node_id)
 
     thread = _in_background(remove)
-    model.learn(1_200)
-    thread.join(timeout=60)
+    _learn_while(model, 1_200, running)
+    thread.join()
     assert removed, "no node was removed"
     assert model.collector.replacements.sum() >= 1
     _assert_counted_exactly(model, rounds=3, steps_per_round=400)
@@ -204,10 +223,15 @@ def test_a_round_that_keeps_failing_stops_with_the_last_checkpoint_intact(
     marker = tmp_path / "marker"
     slow = CostlyExpert(expert_for("CartPole-v1"), 0.002)
     model = _slow_dagger(tmp_path, signal_after(slow, labels=300, path=marker), max_restarts=0)
-    thread = _in_background(lambda: os.kill(int(wait_for_file(marker).split()[0]), signal.SIGKILL))
+    running = threading.Event()
+    running.set()
+    killed: list[int] = []
+
+    thread = _in_background(lambda: _kill_the_writer(marker, running, killed))
     with pytest.raises(CollectionFailed, match=r"Round 2 could not be collected.*resume"):
-        model.learn(1_200)
-    thread.join(timeout=60)
+        _learn_while(model, 1_200, running)
+    thread.join()
+    assert killed, "the worker was never killed"
     assert len(model.dataset) == 400  # round 1 only: nothing of round 2 was added
     model.collector.close()
     resumed = DAgger.resume(

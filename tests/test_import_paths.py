@@ -80,7 +80,7 @@ def tree_files(root: Path) -> dict[str, Path]:
     files = {"dagger_gym": root / "dagger_gym" / "__init__.py"}
     files |= {name: root / name / "__init__.py" for name in PACKAGES}
     return files | {
-        "trainers.dagger": root / "trainers" / "dagger.py",
+        "trainers.dagger": root / "trainers" / "algorithms" / "dagger.py",
         "wrappers.query_expert": root / "wrappers" / "query_expert.py",
     }
 
@@ -91,7 +91,7 @@ def installed_files(site_dir: Path) -> dict[str, Path]:
     files = {"dagger_gym": package / "__init__.py"}
     files |= {name: package / name / "__init__.py" for name in PACKAGES}
     return files | {
-        "trainers.dagger": package / "trainers" / "dagger.py",
+        "trainers.dagger": package / "trainers" / "algorithms" / "dagger.py",
         "wrappers.query_expert": package / "wrappers" / "query_expert.py",
     }
 

@@ -16,8 +16,8 @@ CartPole-v1:
   learner_kwargs:
     gradient_steps: 300
 
-# The DaggerGym tasks register no max_episode_steps (their envs end episodes themselves), so
-# every entry gives the horizon T. B blocks cost about steps_per_round x B (B + 1) / 2 env steps,
+# Every entry gives the horizon T (the DaggerGym tasks register their max_episode_steps too, the
+# default T). B blocks cost about steps_per_round x B (B + 1) / 2 env steps,
 # and a block is only reached by episodes that last that long: T is an episode's usual length.
 
 # Kart (reference Figure 7's task): T = 1,000 steps, a clean lap; 5 blocks of 200 steps (40 s,

@@ -23,12 +23,8 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from dagger_gym.experts import Expert, ExpertError
-from dagger_gym.wrappers import (
-    EXPERT_ACTION_KEY,
-    EXPERT_ERROR_KEY,
-    QueryExpert,
-    expert_action_from,
-)
+from dagger_gym.info_keys import EXPERT_ACTION_KEY, EXPERT_ERROR_KEY
+from dagger_gym.wrappers import QueryExpert, expert_action_from
 
 __all__ = ["ExpertLabeller"]
 

@@ -23,6 +23,8 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor, is_vecenv_wrapped
 
+from dagger_gym.info_keys import TASK_METRICS_KEY
+
 __all__ = ["EVALUATION_SEED_OFFSET", "EvaluationEpisodes", "RoundEvaluator", "evaluation_seed"]
 
 EVALUATION_SEED_OFFSET = 10_000
@@ -223,9 +225,9 @@ class RoundEvaluator:
         self, episodes: EvaluationEpisodes, info: dict[str, Any], ret: float, length: int
     ) -> bool:
         """Record a "done" of one env; returns whether it ended an episode."""
-        if "task_metrics" in info:
-            weight = float(info["task_metrics"].get("weight", 1.0))
-            for key, value in info["task_metrics"].items():
+        if TASK_METRICS_KEY in info:
+            weight = float(info[TASK_METRICS_KEY].get("weight", 1.0))
+            for key, value in info[TASK_METRICS_KEY].items():
                 if key != "weight":
                     episodes.metrics.setdefault(key, []).append((float(value), weight))
         if self._monitored:

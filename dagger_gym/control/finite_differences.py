@@ -13,7 +13,9 @@ import numpy as np
 __all__ = ["central_jacobian", "gradient_hessian"]
 
 
-def central_jacobian(func: Callable[[np.ndarray], np.ndarray], z: np.ndarray, step: float):
+def central_jacobian(
+    func: Callable[[np.ndarray], np.ndarray], z: np.ndarray, step: float
+) -> np.ndarray:
     """``d func / d z`` at ``z`` (d,) by central differences, in one batched call of ``func``."""
     h = step * np.maximum(1.0, np.abs(z))
     shifts = np.diag(h)
@@ -22,7 +24,9 @@ def central_jacobian(func: Callable[[np.ndarray], np.ndarray], z: np.ndarray, st
     return ((values[:d] - values[d:]) / (2 * h[:, None])).T
 
 
-def gradient_hessian(func: Callable[[np.ndarray], np.ndarray], z: np.ndarray, step: float):
+def gradient_hessian(
+    func: Callable[[np.ndarray], np.ndarray], z: np.ndarray, step: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Gradient and Hessian of a scalar ``func`` at ``z`` (d,) by central differences, batched.
 
     ``H_ij = [f(z+a+b) - f(z+a-b) - f(z-a+b) + f(z-a-b)] / (4 h_i h_j)`` with ``a = h_i e_i``,

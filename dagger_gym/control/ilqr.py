@@ -12,6 +12,7 @@ term ``mu I`` on ``Q_uu`` keeps each step a descent step (Tassa, Erez & Todorov 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -66,7 +67,14 @@ class _Problem:
         self._terminal_derivatives = terminal_derivatives
         self.fd_step, self.fd_step_hessian = fd_step, fd_step_hessian
 
-    def _call(self, func: Callable[..., object], batch: int, shape: tuple, name: str, *args):
+    def _call(
+        self,
+        func: Callable[..., object],
+        batch: int,
+        shape: tuple[int, ...],
+        name: str,
+        *args: Any,
+    ) -> np.ndarray:
         if self.vectorized:
             out = np.asarray(func(*args), dtype=np.float64)
         else:
@@ -166,7 +174,9 @@ class _Problem:
         return new_x, new_u, total
 
 
-def _backward_pass(expansions: list[tuple[np.ndarray, ...]], terminal: tuple, mu: float):
+def _backward_pass(
+    expansions: list[tuple[np.ndarray, ...]], terminal: tuple[np.ndarray, np.ndarray], mu: float
+) -> tuple[np.ndarray, np.ndarray, float, float] | None:
     """The local LQR problem solved backwards; ``None`` when a ``Q_uu + mu I`` is not definite.
 
     Returns ``(k, K, d1, d2)``: feedforward ``(T, m)``, feedback ``(T, m, n)`` and the expected
@@ -187,8 +197,7 @@ def _backward_pass(expansions: list[tuple[np.ndarray, ...]], terminal: tuple, mu
             factor = np.linalg.cholesky(q_uu + mu * np.eye(m))
         except np.linalg.LinAlgError:
             return None
-        solve = lambda rhs, L=factor: np.linalg.solve(L.T, np.linalg.solve(L, rhs))  # noqa: E731
-        k_t, gain = -solve(q_u), -solve(q_ux)
+        k_t, gain = -_cholesky_solve(factor, q_u), -_cholesky_solve(factor, q_ux)
         feedforward[t], feedback[t] = k_t, gain
         v_x = q_x + gain.T @ q_uu @ k_t + gain.T @ q_u + q_ux.T @ k_t
         v_xx = q_xx + gain.T @ q_uu @ gain + gain.T @ q_ux + q_ux.T @ gain
@@ -198,8 +207,16 @@ def _backward_pass(expansions: list[tuple[np.ndarray, ...]], terminal: tuple, mu
     return feedforward, feedback, d1, d2
 
 
+def _cholesky_solve(factor: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """``A^-1 rhs`` for ``A = L L^T`` given its Cholesky factor ``L``."""
+    return np.linalg.solve(factor.T, np.linalg.solve(factor, rhs))
+
+
 def _regularised_backward_pass(
-    expansions: list[tuple[np.ndarray, ...]], terminal: tuple, mu: float, max_regularization: float
+    expansions: list[tuple[np.ndarray, ...]],
+    terminal: tuple[np.ndarray, np.ndarray],
+    mu: float,
+    max_regularization: float,
 ) -> tuple[np.ndarray, np.ndarray, float, float, float]:
     """:func:`_backward_pass` with ``mu`` raised until every ``Q_uu + mu I`` is definite."""
     solution = _backward_pass(expansions, terminal, mu)

@@ -236,6 +236,7 @@ def value_iteration(
             _plain_backup(P), C, 1.0 if gamma is None else gamma, horizon
         )
         return V, policy
+    assert gamma is not None  # the average-cost criterion (neither given) returned above
     V, policy, _ = _discounted(_plain_backup(P), C, float(gamma), tol, max_iterations)
     return V, policy
 
@@ -294,6 +295,7 @@ def optimistic_value_iteration(
     backup = _optimistic_backup(P_hat, radius)
     if horizon is not None:
         return _finite_horizon(backup, C, 1.0 if gamma is None else gamma, horizon)
+    assert gamma is not None  # the average-cost criterion (neither given) returned above
     return _discounted(backup, C, float(gamma), tol, max_iterations)
 
 

@@ -216,7 +216,7 @@ class AggregatedDataset:
             (self._obs[key], value) for key, value in obs_arrays.items()
         ]
         columns.append((self._actions, actions))
-        meta_values = {
+        meta_values: dict[str, np.ndarray] = {
             "round": np.full(n, round_number, dtype=np.int32),
             "episode": np.asarray(episodes, dtype=np.int64).reshape(n),
             "step": np.asarray(steps, dtype=np.int32).reshape(n),

@@ -63,6 +63,8 @@ def write_dataset_file(arrays: DatasetArrays, path: str | os.PathLike[str]) -> P
     }
     entries["header"] = np.array(json.dumps(header))
     with atomic_file(path) as handle:
+        # The stubs let **entries reach savez's allow_pickle (a bool in newer NumPy); passing it
+        # would store an array named allow_pickle with the older NumPy this package supports.
         np.savez(handle, **entries)  # type: ignore[arg-type]
     return path
 

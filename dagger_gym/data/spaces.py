@@ -156,7 +156,7 @@ def _space_from_json(spec: dict[str, Any]) -> gym.Space[Any]:
         dtype = np.dtype(spec["dtype"])
         low = np.asarray(spec["low"], dtype=dtype).reshape(spec["shape"])
         high = np.asarray(spec["high"], dtype=dtype).reshape(spec["shape"])
-        return gym.spaces.Box(low, high, dtype=dtype)  # type: ignore[arg-type]
+        return gym.spaces.Box(low, high, dtype=dtype)
     if kind == "Discrete":
         return gym.spaces.Discrete(spec["n"], start=spec.get("start", 0))
     if kind == "MultiDiscrete":

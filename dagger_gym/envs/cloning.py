@@ -202,7 +202,7 @@ def generator_state(generator: np.random.Generator) -> dict[str, Any]:
     Returns:
         The state, independent of later draws; :func:`restore_generator_state` puts it back.
     """
-    return copy.deepcopy(generator.bit_generator.state)
+    return copy.deepcopy(dict(generator.bit_generator.state))
 
 
 def restore_generator_state(generator: np.random.Generator, state: Any) -> None:

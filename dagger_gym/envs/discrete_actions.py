@@ -56,7 +56,7 @@ class CommandActions:
         """The command of each discrete action (unused for continuous commands)."""
         self.space: spaces.Space[Any] = (
             spaces.Discrete(int(n_values))
-            if self.discrete
+            if n_values is not None
             else spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         )
 

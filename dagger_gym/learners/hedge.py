@@ -18,6 +18,7 @@ from torch import nn
 
 from dagger_gym.data import AggregatedDataset
 from dagger_gym.learners.base import _SCORING_CHUNK, LossFunction, OnlineLearner
+from dagger_gym.policies.protocol import WeightedMixture
 
 __all__ = ["Hedge"]
 
@@ -30,9 +31,10 @@ class Hedge(OnlineLearner):
     needs bounded losses), the scores are accumulated into ``L_k = sum_i l_{i,k}``, and the
     mixture's weights become ``w_k ∝ exp(-eta * L_k)`` (computed as ``exp(-eta (L_k - min L))``
     so that no weight underflows to an all-zero vector). The trained policy, a mixture over
-    the same candidates (``dagger_gym.policies.MixturePolicy``), receives them through
+    the same candidates (``dagger_gym.policies.MixturePolicy``, a
+    :class:`~dagger_gym.policies.WeightedMixture`), receives them through
     ``policy.set_weights(w)``; Hedge never trains the candidates, nor calls anything else on the
-    mixture.
+    mixture but reading its ``components`` (the default candidates).
 
     Regret: for losses in ``[0, B]`` (``B = loss_max``) over T rounds and K candidates, the
     mixture's expected loss exceeds the best candidate's by at most
@@ -83,40 +85,41 @@ class Hedge(OnlineLearner):
         """Attach to the mixture policy and give it uniform weights.
 
         Args:
-            policy: The trainer's policy: a mixture with ``set_weights(weights)``.
+            policy: The trainer's policy: a :class:`~dagger_gym.policies.WeightedMixture`
+                (``components`` and ``set_weights(weights)``).
             optimizer: Ignored (Hedge takes no gradient steps).
             device: Where batches go (the candidates are moved there).
             seed: Unused (Hedge is deterministic given the losses).
             loss_fn: Per-sample loss scoring each candidate.
 
         Raises:
-            TypeError: If ``policy`` has no ``set_weights``, or candidates are missing.
+            TypeError: If ``policy`` is not a :class:`~dagger_gym.policies.WeightedMixture`.
         """
-        if not callable(getattr(policy, "set_weights", None)):
+        if not isinstance(policy, WeightedMixture):
             raise TypeError(
                 f"Hedge trains a mixture of fixed policies, but {type(policy).__name__} has no "
-                "set_weights(weights); use dagger_gym.policies.MixturePolicy as the policy."
+                "set_weights(weights) and components; use dagger_gym.policies.MixturePolicy as "
+                "the policy."
             )
-        super().setup(policy, optimizer, device, seed, loss_fn)  # type: ignore[arg-type]
+        super().setup(policy, optimizer, device, seed, loss_fn)
         if self.candidates is None:
-            components = getattr(policy, "components", None)
-            if components is None:
-                raise TypeError(
-                    f"Hedge was made without candidates and {type(policy).__name__} has no "
-                    "components; pass Hedge(candidates=[...])."
-                )
-            self.candidates = list(components)
+            self.candidates = list(policy.components)
         for candidate in self.candidates:
             candidate.to(self.device)
         n = len(self.candidates)
         self.cumulative_losses = np.zeros(n)
         self.weights = np.full(n, 1.0 / n)
-        policy.set_weights(self.weights.tolist())  # type: ignore[operator]
+        policy.set_weights(self.weights.tolist())
 
     def _policy(self) -> nn.Module:
         if self.policy is None or self.candidates is None:
             raise RuntimeError("Hedge is not attached to a policy: the trainer calls setup().")
         return self.policy
+
+    def _mixture(self) -> WeightedMixture:
+        policy = self._policy()
+        assert isinstance(policy, WeightedMixture)  # setup() accepts nothing else
+        return policy
 
     def candidate_sample_losses(
         self, dataset: AggregatedDataset, indices: np.ndarray
@@ -176,7 +179,7 @@ class Hedge(OnlineLearner):
             ``train_loss`` (the new mixture's expected clipped loss on D_i),
             ``hedge_weight_max`` and ``hedge_best`` (the index of the heaviest candidate).
         """
-        policy = self._policy()
+        mixture = self._mixture()
         if len(new_indices) == 0:
             losses = np.zeros(len(self.weights))
         else:
@@ -185,7 +188,7 @@ class Hedge(OnlineLearner):
         logits = -self.eta * (self.cumulative_losses - self.cumulative_losses.min())
         weights = np.exp(logits)
         self.weights = weights / weights.sum()
-        policy.set_weights(self.weights.tolist())  # type: ignore[operator]
+        mixture.set_weights(self.weights.tolist())
         return {
             "train_loss": float(self.weights @ losses),
             "hedge_weight_max": float(self.weights.max()),

@@ -13,8 +13,16 @@ from typing import Any
 import numpy as np
 import torch
 from stable_baselines3.common.distributions import CategoricalDistribution
-from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
 from torch import nn
+
+from dagger_gym.policies.protocol import (
+    TrainablePolicy,
+    has_action_scores,
+    has_distribution,
+    has_own_cost_sensitive_loss,
+    has_own_loss,
+)
 
 __all__ = [
     "action_scores",
@@ -52,23 +60,29 @@ def imitation_losses(policy: nn.Module, batch: dict[str, Any]) -> torch.Tensor:
     """Negative log-likelihood of the expert's actions, one value per sample.
 
     Args:
-        policy: An SB3 policy (anything with ``get_distribution``) or a module with its own
-            ``imitation_loss(obs, actions)``.
+        policy: An SB3 policy (a :class:`~dagger_gym.policies.TrainablePolicy`: anything with
+            ``get_distribution``) or a module with its own ``imitation_loss(obs, actions)``
+            (:class:`~dagger_gym.policies.protocol.SupportsImitationLoss`).
         batch: Tensors from :func:`batch_to_torch`.
 
     Returns:
         A 1-D tensor of per-sample losses.
+
+    Raises:
+        TypeError: For a module with neither, or a composite policy (train a component).
     """
-    own = getattr(policy, "imitation_loss", None)
-    if own is not None:
-        return own(batch["obs"], batch["actions"])
+    if has_own_loss(policy):
+        return policy.imitation_loss(batch["obs"], batch["actions"])
     if _plain_categorical(policy):
         # The same cross-entropy as the Categorical distribution's log-probability (to float32
         # rounding), without building the distribution and validating its arguments each step.
         return nn.functional.cross_entropy(
             action_scores(policy, batch["obs"]), batch["actions"].long(), reduction="none"
         )
-    distribution = policy.get_distribution(batch["obs"])  # type: ignore[operator]
+    # A composite's get_distribution raises, naming the component to train instead.
+    distribution = _distribution_policy(policy, "imitation_loss(obs, actions)").get_distribution(
+        batch["obs"]
+    )
     actions = batch["actions"]
     if not torch.is_floating_point(actions) and _needs_float(distribution):
         actions = actions.float()
@@ -93,6 +107,17 @@ def _needs_float(distribution: Any) -> bool:
     return type(distribution).__name__ in {"BernoulliDistribution", "DiagGaussianDistribution"}
 
 
+def _distribution_policy(policy: nn.Module, own_loss: str) -> TrainablePolicy:
+    """``policy`` as a :class:`~dagger_gym.policies.TrainablePolicy`, or a TypeError."""
+    if not has_distribution(policy):
+        raise TypeError(
+            f"{type(policy).__name__} has no action distribution (get_distribution(obs), as SB3 "
+            f"policies have) and no {own_loss} of its own: define one, or give the learner a "
+            "loss_fn for this module."
+        )
+    return policy
+
+
 def cost_sensitive_losses(policy: nn.Module, batch: dict[str, Any]) -> torch.Tensor:
     """Cost-sensitive classification loss for discrete actions, one value per sample.
 
@@ -112,11 +137,12 @@ def cost_sensitive_losses(policy: nn.Module, batch: dict[str, Any]) -> torch.Ten
     Returns:
         A 1-D tensor of per-sample losses.
     """
-    own = getattr(policy, "cost_sensitive_loss", None)
     costs = batch["costs"]
-    if own is not None:
-        return own(batch["obs"], costs)
-    distribution = policy.get_distribution(batch["obs"])  # type: ignore[operator]
+    if has_own_cost_sensitive_loss(policy):
+        return policy.cost_sensitive_loss(batch["obs"], costs)
+    distribution = _distribution_policy(policy, "cost_sensitive_loss(obs, costs)").get_distribution(
+        batch["obs"]
+    )
     logits = distribution.distribution.logits
     excess = costs - costs.min(dim=1, keepdim=True).values
     gap = excess.max(dim=1).values
@@ -130,13 +156,25 @@ def cost_sensitive_losses(policy: nn.Module, batch: dict[str, Any]) -> torch.Ten
 def action_scores(policy: nn.Module, obs: Any) -> torch.Tensor:
     """The policy's raw per-action scores (its greedy action is their argmax).
 
-    SB3 policies: the action net's unnormalised logits; linear policies: their outputs.
+    SB3 actor-critic policies: the action net's unnormalised logits; modules with their own
+    ``action_scores(obs)`` (:class:`~dagger_gym.policies.protocol.SupportsActionScores`, e.g.
+    linear policies): those.
+
+    Raises:
+        TypeError: For any other module.
     """
-    if hasattr(policy, "linear"):
-        return policy(obs)
-    features = policy.extract_features(obs, policy.pi_features_extractor)  # type: ignore[operator]
-    latent = policy.mlp_extractor.forward_actor(features)  # type: ignore[union-attr, operator]
-    return policy.action_net(latent)  # type: ignore[operator]
+    if isinstance(policy, ActorCriticPolicy):
+        # BaseModel's extract_features, as ActorCriticPolicy.get_distribution calls it: the
+        # subclass's returns (actor, critic) features when they are not shared.
+        features = BaseModel.extract_features(policy, obs, policy.pi_features_extractor)
+        latent = policy.mlp_extractor.forward_actor(features)
+        return policy.action_net(latent)
+    if has_action_scores(policy):
+        return policy.action_scores(obs)
+    raise TypeError(
+        f"{type(policy).__name__} has no per-action scores: use an SB3 actor-critic policy or a "
+        "LinearPolicy, or define action_scores(obs)."
+    )
 
 
 def cost_regression_losses(

@@ -7,10 +7,13 @@ and is no-regret for convex ones; online gradient descent takes a step on the ne
 
 from __future__ import annotations
 
+import functools
+import operator
 from typing import Any
 
 import numpy as np
 import torch
+from stable_baselines3.common.policies import BaseModel
 from torch import nn
 
 from dagger_gym.data import AggregatedDataset
@@ -85,9 +88,8 @@ class FollowTheLeader(OnlineLearner):
     def _reinitialise(self) -> None:
         policy = self._policy()
         optimizer = self._optimizer()
-        make_fresh = getattr(policy, "_get_constructor_parameters", None)
-        if make_fresh is not None:
-            fresh = type(policy)(**make_fresh()).to(self.device)
+        if isinstance(policy, BaseModel):  # an SB3 policy: rebuilt from its constructor arguments
+            fresh = type(policy)(**policy._get_constructor_parameters()).to(self.device)
             policy.load_state_dict(fresh.state_dict())
         else:
             for module in policy.modules():
@@ -141,9 +143,11 @@ class FTRL(WarmStartFTL):
         scale = self.reg / max(round_number, 1)
 
         def penalty() -> torch.Tensor:
-            return scale * sum(
+            # Summed from the first distance, not from sum()'s int 0 (the same additions).
+            distances = (
                 ((p - a) ** 2).sum() for p, a in zip(policy.parameters(), self._anchor, strict=True)
-            )  # type: ignore[return-value]
+            )
+            return scale * functools.reduce(operator.add, distances)
 
         pool = np.arange(len(dataset))
         loss = self._gradient_steps(dataset, pool, self.gradient_steps, penalty)

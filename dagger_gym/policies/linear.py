@@ -11,6 +11,7 @@ observation, trained with a hinge, logistic or squared loss plus ``l2/2 * ||W||^
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -123,6 +124,9 @@ class LinearPolicy(BasePolicy):
         ValueError: For a loss that does not fit the action space, or an unsupported space.
     """
 
+    _pair_signs: torch.Tensor
+    """The sign of each action in each pair (``"hinge_pairs"`` only; a buffer)."""
+
     def __init__(
         self,
         observation_space: gym.Space[Any],
@@ -158,13 +162,16 @@ class LinearPolicy(BasePolicy):
         self.features_extractor = self.make_features_extractor()
         self.features_dim = self.features_extractor.features_dim
         self.linear = nn.Linear(self.features_dim, n_outputs, bias=self.bias)
-        if loss == "hinge_pairs":
+        if loss == "hinge_pairs" and isinstance(action_space, gym.spaces.Discrete):
             n = int(action_space.n)
             signs = torch.zeros(n, n_outputs)
             for p, (a, b) in enumerate(itertools.combinations(range(n), 2)):
                 signs[a, p], signs[b, p] = 1.0, -1.0
             self.register_buffer("_pair_signs", signs, persistent=False)
-        self.optimizer = self.optimizer_class(
+        # type[Optimizer] promises only the base class's (params, defaults); every optimizer
+        # class takes its learning rate as lr, which SB3's own policies pass the same way.
+        make_optimizer: Callable[..., torch.optim.Optimizer] = self.optimizer_class
+        self.optimizer = make_optimizer(
             self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
         )
 
@@ -207,9 +214,14 @@ class LinearPolicy(BasePolicy):
         scores = self(observation)
         if self.discrete:
             return scores.argmax(dim=1)
+        shape = self.action_space.shape or ()
         if self.buttons:
-            return (scores > 0).to(torch.int8).reshape((-1, *self.action_space.shape))  # type: ignore[misc]
-        return scores.reshape((-1, *self.action_space.shape))  # type: ignore[misc]
+            return (scores > 0).to(torch.int8).reshape((-1, *shape))
+        return scores.reshape((-1, *shape))
+
+    def action_scores(self, obs: PyTorchObs) -> torch.Tensor:
+        """The scores of :meth:`forward` (the cost-regression loss trains them, AggreVaTe)."""
+        return self(obs)
 
     # ------------------------------------------------------------------ losses
     def regulariser(self) -> torch.Tensor:

@@ -75,10 +75,16 @@ class MixturePolicy(BasePolicy):
     composite: ClassVar[bool] = True
     """Trained one component at a time (:func:`~dagger_gym.policies.is_composite`)."""
 
+    mixture_weights: torch.Tensor
+    """The components' relative weights (a buffer: saved with ``state_dict``)."""
+    mixture_expert_weight: torch.Tensor
+    """The expert's probability during collection (a buffer)."""
+    _rng: np.random.Generator
+
     def __init__(
         self,
-        observation_space: spaces.Space,
-        action_space: spaces.Space,
+        observation_space: spaces.Space[Any],
+        action_space: spaces.Space[Any],
         lr_schedule: Schedule,
         component_specs: list[dict[str, Any]] | None = None,
         weights: Sequence[float] | None = None,
@@ -190,8 +196,11 @@ class MixturePolicy(BasePolicy):
         return len(self.components)
 
     # ------------------------------------------------------------------ weights
-    def set_weights(self, weights: Sequence[float]) -> None:
-        """Set the relative weights of the learned components (normalised on use)."""
+    def set_weights(self, weights: Sequence[float] | np.ndarray) -> None:
+        """Set the relative weights of the learned components (normalised on use).
+
+        The mixture's side of :class:`~dagger_gym.policies.WeightedMixture` (Hedge sets them).
+        """
         array = np.asarray(weights, dtype=np.float64).reshape(-1)
         if array.shape != (self.n_components,):
             raise ValueError(
@@ -313,19 +322,20 @@ class MixturePolicy(BasePolicy):
         if self.draw == "step":
             indices = self._draw_learned(n)
         else:
-            indices = state_array(state, n, "component index")
-            if indices is None:
+            carried = state_array(state, n, "component index")
+            if carried is None:
                 indices = self._draw_learned(n)
             else:
-                if np.any(indices < 0) or np.any(indices >= self.n_components):
+                if np.any(carried < 0) or np.any(carried >= self.n_components):
                     raise ValueError(
-                        f"state holds component indices {indices} outside [0, "
+                        f"state holds component indices {carried} outside [0, "
                         f"{self.n_components}): use predict_components() for draws with "
                         "the expert (-1)."
                     )
                 starts = episode_starts(episode_start, n)
                 if starts.any():
-                    indices[starts] = self._draw_learned(int(starts.sum()))
+                    carried[starts] = self._draw_learned(int(starts.sum()))
+                indices = carried
             state = (indices.copy(),)
         actions = self._actions(obs, indices, deterministic)
         return (actions if vectorized else actions.squeeze(axis=0)), state

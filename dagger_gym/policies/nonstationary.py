@@ -33,12 +33,26 @@ def batch_size(obs: PyTorchObs) -> int:
     return int(obs.shape[0])
 
 
+def as_component(module: nn.Module) -> BasePolicy:
+    """A composite's component as the SB3 policy it is built as (an ``nn.ModuleList`` item).
+
+    Raises:
+        TypeError: If the module is not an SB3 ``BasePolicy``.
+    """
+    if not isinstance(module, BasePolicy):
+        raise TypeError(
+            f"A component must be an SB3 BasePolicy (it acts through _predict), got "
+            f"{type(module).__name__}."
+        )
+    return module
+
+
 def component_actions(
-    components: Sequence[BasePolicy],
+    components: nn.ModuleList | Sequence[BasePolicy],
     obs: PyTorchObs,
     indices: np.ndarray,
     deterministic: bool,
-    action_space: spaces.Space,
+    action_space: spaces.Space[Any],
 ) -> np.ndarray:
     """Actions of ``components[indices[i]]`` on row ``i`` of ``obs``; rows with index -1 are 0.
 
@@ -48,7 +62,7 @@ def component_actions(
     shape = (len(indices), *(action_space.shape or ()))
     parts: list[tuple[np.ndarray, np.ndarray]] = []
     for k in np.unique(indices[indices >= 0]):
-        policy = components[int(k)]
+        policy = as_component(components[int(k)])
         rows = indices == k
         if rows.all():
             sub = obs
@@ -60,8 +74,8 @@ def component_actions(
         else:
             sub = sub.to(policy.device)
         with torch.no_grad():
-            actions = policy._predict(sub, deterministic=deterministic)
-        actions = actions.cpu().numpy().reshape((-1, *shape[1:]))
+            predicted = policy._predict(sub, deterministic=deterministic)
+        actions = predicted.cpu().numpy().reshape((-1, *shape[1:]))
         if isinstance(action_space, spaces.Box):
             if policy.squash_output:
                 actions = policy.unscale_action(actions)
@@ -133,8 +147,8 @@ class NonStationaryPolicy(BasePolicy):
 
     def __init__(
         self,
-        observation_space: spaces.Space,
-        action_space: spaces.Space,
+        observation_space: spaces.Space[Any],
+        action_space: spaces.Space[Any],
         lr_schedule: Schedule,
         horizon: int,
         component_class: type[BasePolicy] = ActorCriticPolicy,
@@ -166,7 +180,7 @@ class NonStationaryPolicy(BasePolicy):
                 f"Time step {t} is outside [0, {self.horizon}): components are indexed from 0 "
                 "to horizon - 1 (predict() uses the last one past the horizon)."
             )
-        return self.components[t]  # type: ignore[return-value]
+        return as_component(self.components[t])
 
     def component_index(self, steps: np.ndarray) -> np.ndarray:
         """The component acting at each time step (the last one past the horizon)."""

@@ -14,8 +14,8 @@ learner trains (``ImitationAlgorithm._trained_module``). Hedge is the exception 
 rule: it trains only a mixture's weights (:class:`WeightedMixture`), never its components.
 
 The guards test the attribute on the instance, as ``isinstance`` on a runtime-checkable
-protocol would, but with one ``getattr``: they run at every gradient step, and a protocol
-``isinstance`` costs about ten times as much.
+protocol would, but with one ``getattr``: they run at every gradient step, where a protocol
+``isinstance`` (which walks the protocol's members each call) costs several times as much.
 """
 
 from __future__ import annotations
@@ -116,8 +116,11 @@ def has_own_cost_sensitive_loss(policy: object) -> TypeGuard[SupportsCostSensiti
     return callable(getattr(policy, "cost_sensitive_loss", None)) and not is_composite(policy)
 
 
-def has_distribution(policy: object) -> TypeGuard[TrainablePolicy]:
-    """Whether the module has an SB3 action distribution, ``get_distribution(obs)``."""
+def has_distribution(policy: nn.Module) -> TypeGuard[TrainablePolicy]:
+    """Whether the module has an SB3 action distribution, ``get_distribution(obs)``.
+
+    ``parameters`` and ``train`` come with ``nn.Module``; only the distribution is tested.
+    """
     return callable(getattr(policy, "get_distribution", None))
 
 

@@ -66,7 +66,7 @@ class _DaggerGymFetch:
     """
 
     _expert_kind = ""
-    task_metric_keys: ClassVar[tuple[str, ...]] = ("success",)
+    task_metric_keys: tuple[str, ...] = ("success",)
     """The keys of ``info["task_metrics"]`` at an episode's end."""
     smoke_test_kwargs: ClassVar[dict[str, Any]] = {}
     """Arguments for short episodes that need no external data (the registry-wide tests)."""

@@ -161,7 +161,7 @@ class HandwritingEnv(gym.Env[np.ndarray, np.int64]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}
-    task_metric_keys: ClassVar[tuple[str, ...]] = ("char_accuracy", "weight")
+    task_metric_keys: tuple[str, ...] = ("char_accuracy", "weight")
     """The keys of ``info["task_metrics"]`` at an episode's end."""
     smoke_test_kwargs: ClassVar[dict[str, Any]] = {"synthetic": True}
     """Arguments for short episodes that need no external data (the registry-wide tests)."""

@@ -128,7 +128,7 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}
-    task_metric_keys: ClassVar[tuple[str, ...]] = ("cost", "failed")
+    task_metric_keys: tuple[str, ...] = ("cost", "failed")
     """The keys of ``info["task_metrics"]`` at an episode's end."""
     smoke_test_kwargs: ClassVar[dict[str, Any]] = {}
     """Arguments for short episodes that need no external data (the registry-wide tests)."""

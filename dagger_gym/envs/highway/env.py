@@ -104,7 +104,7 @@ class HighwayEnv(gym.Env[np.ndarray, np.int64]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 2}
-    task_metric_keys: ClassVar[tuple[str, ...]] = ("collisions", "mean_speed")
+    task_metric_keys: tuple[str, ...] = ("collisions", "mean_speed")
     """The keys of ``info["task_metrics"]`` at an episode's end."""
     smoke_test_kwargs: ClassVar[dict[str, Any]] = {"duration": 5, "vehicles_count": 5}
     """Arguments for short episodes that need no external data (the registry-wide tests):

@@ -179,7 +179,7 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 5}
-    task_metric_keys: ClassVar[tuple[str, ...]] = ("falls_per_lap", "weight")
+    task_metric_keys: tuple[str, ...] = ("falls_per_lap", "weight")
     """The keys of ``info["task_metrics"]`` at an episode's end."""
     smoke_test_kwargs: ClassVar[dict[str, Any]] = {"max_steps": 40}
     """Arguments for short episodes that need no external data (the registry-wide tests)."""

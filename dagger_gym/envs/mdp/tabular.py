@@ -46,7 +46,7 @@ class TabularMDPEnv(gym.Env[np.int64, int]):
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array", "ansi"], "render_fps": 4}
     cell_pixels = CELL_PIXELS
-    task_metric_keys: ClassVar[tuple[str, ...]] = ()
+    task_metric_keys: tuple[str, ...] = ()
     """Empty: the episodes end by the registered time limit, outside the env, so none ends here."""
     smoke_test_kwargs: ClassVar[dict[str, Any]] = {}
     """Arguments for short episodes that need no external data (the registry-wide tests)."""

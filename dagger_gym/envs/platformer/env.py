@@ -136,7 +136,7 @@ class PlatformerEnv(gym.Env[np.ndarray, np.ndarray]):
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 5}
-    task_metric_keys: ClassVar[tuple[str, ...]] = ("distance", "finished")
+    task_metric_keys: tuple[str, ...] = ("distance", "finished")
     """The keys of ``info["task_metrics"]`` at an episode's end."""
     smoke_test_kwargs: ClassVar[dict[str, Any]] = {"stage_length": 400, "max_steps": 40}
     """Arguments for short episodes that need no external data (the registry-wide tests)."""

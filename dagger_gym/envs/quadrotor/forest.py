@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
@@ -104,7 +104,7 @@ class QuadrotorForestEnv(QuadrotorBase):
     - v0: Initial version.
     """
 
-    task_metric_keys: ClassVar[tuple[str, ...]] = (
+    task_metric_keys: tuple[str, ...] = (
         "distance",
         "collisions",
         "distance_per_collision",

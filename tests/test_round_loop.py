@@ -314,3 +314,25 @@ def test_no_import_cycle_between_packages():
     for package in sorted(edges):
         cycle = cycle_from(package, package, (package,))
         assert cycle is None, " -> ".join(cycle)
+
+
+def test_an_imitation_model_of_the_previous_release_still_loads(tmp_path):
+    model = DAgger("MlpPolicy", "CartPole-v1", steps_per_round=50, n_eval_episodes=0, seed=0)
+    model.learn(50)
+    model.save(tmp_path / "new.zip")
+    with (
+        zipfile.ZipFile(tmp_path / "new.zip") as new,
+        zipfile.ZipFile(tmp_path / "old.zip", "w") as old,
+    ):
+        for entry in new.namelist():
+            content = new.read(entry)
+            if entry == "dagger_gym.json":  # 0.1.0 kept DAgger in dagger_gym.trainers.dagger
+                description = json.loads(content)
+                description["trainer"]["module"] = "dagger_gym.trainers.dagger"
+                content = json.dumps(description).encode()
+            old.writestr(entry, content)
+    loaded = DAgger.load(tmp_path / "old.zip")
+    obs = np.zeros((3, 4), dtype=np.float32)
+    np.testing.assert_array_equal(loaded.predict(obs)[0], model.predict(obs)[0])
+    with pytest.raises(ModelFileError, match=r"holds a DAgger model.*DAgger\.load"):
+        BC.load(tmp_path / "old.zip")

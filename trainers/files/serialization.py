@@ -274,6 +274,11 @@ def _check_description(contents: ModelArchive, cls: type) -> None:
     saved = (trainer.get("module"), trainer.get("qualname"))
     if saved == (cls.__module__, cls.__qualname__):
         return
+    # dagger-gym's own trainers moved between modules (0.1.0: dagger_gym.trainers.dagger, now
+    # dagger_gym.trainers.algorithms.dagger); their names are unique, so the name decides.
+    ours = str(saved[0] or "").startswith("dagger_gym.trainers")
+    if ours and cls.__module__.startswith("dagger_gym.trainers") and saved[1] == cls.__qualname__:
+        return
     # A user's subclass may read its parent's files; dagger-gym's own trainers are each
     # their own algorithm even where one derives from another (AggreVaTe from DAgger).
     user_subclass = not cls.__module__.startswith("dagger_gym.")

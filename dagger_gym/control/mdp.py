@@ -18,11 +18,13 @@ solved exactly by :func:`optimistic_transitions`, Algorithm 5.2's sort-and-move-
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
 
 __all__ = [
+    "l1_confidence_radius",
     "optimistic_relative_value_iteration",
     "optimistic_transitions",
     "optimistic_value_iteration",
@@ -354,3 +356,27 @@ def policy_average_cost(P: np.ndarray, C: np.ndarray, policy: np.ndarray) -> flo
     target[-1] = 1.0
     stationary = np.linalg.lstsq(system, target, rcond=None)[0]
     return float(stationary @ cost)
+
+
+def l1_confidence_radius(
+    visits: np.ndarray, n_states: int, n_actions: int, timesteps: int, delta: float
+) -> np.ndarray:
+    """The reference's L1 confidence radius of each empirical row (§5.1, after Weissman et al.).
+
+    ``radius = sqrt((2 S ln 2 + 2 ln(S A t / delta)) / n(s, a))``: by Weissman et al.'s (2003)
+    inequality ``P(||P_hat - P||_1 >= eps) <= 2^S exp(-n eps^2 / 2)``, with a union bound over
+    the S A rows and the t steps so far, every row's set holds the true one with probability at
+    least ``1 - delta``. The reference writes N (iterations) for t; t makes it anytime.
+
+    Args:
+        visits: Visits n(s, a), (S, A); an unvisited row has radius inf.
+        n_states: S.
+        n_actions: A.
+        timesteps: Steps t so far (at least 1 is used).
+        delta: Failure probability in (0, 1).
+    """
+    numerator = 2.0 * n_states * math.log(2.0) + 2.0 * math.log(
+        n_states * n_actions * max(timesteps, 1) / delta
+    )
+    with np.errstate(divide="ignore"):
+        return np.where(visits > 0, np.sqrt(numerator / np.maximum(visits, 1)), np.inf)

@@ -107,8 +107,6 @@ class RayCollector:
         self.num_cpus = float(num_cpus)
         self.start_timeout = float(start_timeout)
         self.seed = seed
-        self.steps_collected = 0
-        self.expert_actions_executed = 0
         self.simulated_steps = 0
         """Rollout steps the workers simulated (SEARN, AggreVaTe)."""
         self.driver_cpu_seconds = 0.0
@@ -352,8 +350,6 @@ class RayCollector:
             collected.expert_actions_executed += shard.expert_actions_executed
             collected.simulated_steps += shard.simulated_steps
             self.episode_counts[self.env_indices(index)] = shard.episode_counts
-        self.steps_collected += collected.steps_collected
-        self.expert_actions_executed += collected.expert_actions_executed
         self.simulated_steps += collected.simulated_steps
         return collected
 

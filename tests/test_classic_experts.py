@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -24,15 +27,26 @@ EXPERTS = {
     "Acrobot-v1": AcrobotExpert,
 }
 
-# (env id, seeded episodes, the return the mean must reach): Gymnasium's "solved" thresholds
-# where it has one; Pendulum has none, -200 is the usual bar for a swing-up.
-SOLVED = [
-    ("CartPole-v1", 20, 500.0),
-    ("Pendulum-v1", 20, -200.0),
-    ("MountainCar-v0", 100, -110.0),
-    ("MountainCarContinuous-v0", 100, 90.0),
-    ("Acrobot-v1", 100, -100.0),
-]
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+# Gymnasium's "solved" thresholds where it has one; Pendulum has none, -200 is the usual bar.
+SOLVED = {
+    "CartPole-v1": 500.0,
+    "Pendulum-v1": -200.0,
+    "MountainCar-v0": -110.0,
+    "MountainCarContinuous-v0": 90.0,
+    "Acrobot-v1": -100.0,
+}
+
+
+def _readme_levels() -> dict[str, tuple[float, int]]:
+    """The README's "Experts shipped" table: env id -> (mean return, seeded episodes)."""
+    section = README.read_text(encoding="utf-8").split("## Experts shipped", 1)[1]
+    table = section.split("\n## ", 1)[0]
+    levels = {}
+    for match in re.finditer(r"^\| (\S+-v\d) \| [^|]+ \| (-?\d+(?:\.\d+)?) \((\d+)", table, re.M):
+        levels[match[1]] = (float(match[2]), int(match[3]))
+    return levels
 
 
 def _mean_return(env_id: str, episodes: int) -> float:
@@ -51,9 +65,16 @@ def _mean_return(env_id: str, episodes: int) -> float:
     return float(np.mean(returns))
 
 
-@pytest.mark.parametrize(("env_id", "episodes", "solved"), SOLVED)
-def test_expert_solves_its_task(env_id: str, episodes: int, solved: float) -> None:
-    assert _mean_return(env_id, episodes) >= solved
+def test_the_readme_table_lists_every_classic_expert() -> None:
+    assert set(_readme_levels()) == set(EXPERTS)
+
+
+@pytest.mark.parametrize("env_id", sorted(EXPERTS))
+def test_expert_reaches_the_readme_level_and_solves_its_task(env_id: str) -> None:
+    level, episodes = _readme_levels()[env_id]
+    mean = _mean_return(env_id, episodes)
+    assert abs(mean - level) <= 0.5, f"README says {level:g} over {episodes} episodes: {mean:.2f}"
+    assert mean >= SOLVED[env_id]
 
 
 @pytest.mark.parametrize("env_id", sorted(EXPERTS))

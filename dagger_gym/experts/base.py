@@ -377,7 +377,10 @@ def as_expert(expert: Any, action_space: gym.Space[Any] | None = None) -> Expert
     if isinstance(expert, str):
         if expert == "env":
             if action_space is None:
-                raise ValueError("expert='env' needs the env's action space.")
+                raise ValueError(
+                    "expert='env' labels with the env's own expert_action(), and no env was "
+                    "given: pass env= as well (load(path, env=..., expert='env'))."
+                )
             return EnvExpert(action_space)
         raise ValueError(
             f"Unknown expert {expert!r}: pass an Expert, an SB3 model, a callable, or 'env' "
@@ -387,7 +390,12 @@ def as_expert(expert: Any, action_space: gym.Space[Any] | None = None) -> Expert
         return SB3Expert(expert)
     if callable(expert):
         if action_space is None:
-            raise ValueError("A callable expert needs the action space of its actions.")
+            raise ValueError(
+                "A callable expert needs the action space of its actions, which comes from the "
+                "env, and no env was given: pass env= as well (load(path, env=..., expert=...), "
+                "resume(folder, env=..., expert=...)), or pass "
+                "dagger_gym.experts.CallableExpert(your_function, action_space)."
+            )
         return CallableExpert(expert, action_space)
     raise TypeError(
         f"Cannot use {type(expert).__name__} as an expert: pass a dagger_gym Expert, an SB3 "

@@ -15,7 +15,7 @@ from dagger_gym.learners.losses import (
     imitation_losses,
 )
 from dagger_gym.learners.online import FTRL, FollowTheLeader, OnlineGradientDescent, WarmStartFTL
-from dagger_gym.naming import did_you_mean
+from dagger_gym.naming import check_keywords, did_you_mean
 
 LEARNERS: dict[str, type[OnlineLearner]] = {
     "warm_ftl": WarmStartFTL,
@@ -49,6 +49,7 @@ def make_learner(learner: OnlineLearner | str | None, **kwargs: Any) -> OnlineLe
     if name not in LEARNERS:
         hint = did_you_mean(name, LEARNERS)
         raise ValueError(f"Unknown learner {name!r}.{hint} Choose one of {sorted(LEARNERS)}.")
+    check_keywords(LEARNERS[name], kwargs, "learner_kwargs")
     return LEARNERS[name](**kwargs)
 
 

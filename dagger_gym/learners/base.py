@@ -37,7 +37,15 @@ class OnlineLearner(ABC):
     Args:
         batch_size: Minibatch size of the gradient steps.
         max_grad_norm: Gradient clipping (``None`` for none).
+
+    Attributes:
+        reads_all_rounds: Whether :meth:`update` trains on all of D (Follow-the-Leader and its
+            variants) rather than on the new round's data alone. Data given to a trainer
+            before its first round (``load_dataset`` on a new trainer: a warm start) reaches
+            the policy only through a learner that reads all rounds.
     """
+
+    reads_all_rounds: bool = True
 
     def __init__(self, batch_size: int = 64, max_grad_norm: float | None = 10.0) -> None:
         if batch_size < 1:

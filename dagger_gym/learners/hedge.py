@@ -50,6 +50,8 @@ class Hedge(OnlineLearner):
         loss_max: Upper clip of the per-sample losses.
     """
 
+    reads_all_rounds = False  # each candidate is scored on the new round only
+
     def __init__(
         self,
         candidates: Sequence[nn.Module] | None = None,

@@ -171,6 +171,8 @@ class OnlineGradientDescent(OnlineLearner):
         decay: Whether to scale the learning rate by ``1 / sqrt(round)``.
     """
 
+    reads_all_rounds = False
+
     def __init__(
         self,
         gradient_steps: int = 500,

@@ -60,6 +60,12 @@ class AffineController:
     def __call__(self, obs: Any, t: Any = 0) -> np.ndarray:
         """The action(s) for observation(s) ``obs`` at time step(s) ``t``."""
         obs = np.asarray(obs, dtype=np.float64)
+        n = self.K.shape[2]
+        if obs.ndim not in (1, 2) or obs.shape[-1] != n:
+            raise ValueError(
+                f"This controller acts on states of {n} values: pass one state of shape "
+                f"({n},) or a batch of shape (n_envs, {n}), got an array of shape {obs.shape}."
+            )
         single = obs.ndim == 1
         batch = obs.reshape(1, -1) if single else obs
         steps = np.minimum(
@@ -153,8 +159,10 @@ class ControlTask:
         task = env.unwrapped
         if not hasattr(task, "target") or not hasattr(task, "horizon"):
             raise TypeError(
-                f"{type(task).__name__} has no target(t) and horizon: system identification "
-                "needs a control task with known targets (e.g. DaggerGym/HelicopterHover-v0)."
+                f"{type(task).__name__} is not a control task (it has no target(t) and "
+                "horizon): system identification plans in a learned model toward known "
+                "targets, as on DaggerGym/HelicopterHover-v0 or DaggerGym/HelicopterFunnel-v0; "
+                "for a finite MDP use OptimisticSysID."
             )
         if state_cost is None or control_cost is None:
             Q_env, R_env = _env_cost(task)

@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
-from dagger_gym.naming import did_you_mean
+from dagger_gym.naming import check_keywords, did_you_mean
 from dagger_gym.sysid.controllers import ControlTask
 from dagger_gym.sysid.models import DynamicsModel, LinearModel, TimeVaryingLinearModel
 from dagger_gym.sysid.neural import NeuralModel
@@ -69,6 +69,7 @@ def make_model(
             "model_class must be a DynamicsModel subclass, an instance or a name, got "
             f"{model_class!r}."
         )
+    check_keywords(model_class, kwargs, "model_kwargs")
     if "seed" in inspect.signature(model_class).parameters and "seed" not in kwargs:
         kwargs["seed"] = seed
     return model_class.build(state_dim, control_dim, task.horizon, **kwargs)

@@ -91,6 +91,48 @@ class CostToGo:
             )
             actions = continuation(obs, labels)
 
+    def check_replay(self, steps: int = 5) -> None:
+        """Check once that restored copies replay alike, as the rollouts assume.
+
+        The first copy's state is restored into every copy and the same actions are taken in
+        all of them, twice. Copies that disagree, or a second pass
+        that differs from the first, mean ``get_state``/``set_state`` miss part of the state
+        (kept in a module global, a shared simulator, an unseeded generator): every cost-to-go
+        would be wrong without a sign, so this refuses.
+
+        Raises:
+            ValueError: Naming the env, the step and the fix.
+        """
+        state = self.envs.env_method("get_state", indices=[0])[0]
+        n_actions = int(getattr(self.envs.action_space, "n", 1))
+        passes: list[list[np.ndarray]] = []
+        for _ in range(2):
+            for index in range(self.n_copies):
+                self.envs.env_method("set_state", state, indices=[index])
+            trace = []
+            for step in range(steps):
+                actions = np.full(self.n_copies, step % n_actions)
+                obs, rewards, dones, _ = self.envs.step(actions)
+                trace.append(np.concatenate([_flat(obs), rewards[:, None]], axis=1))
+                if dones.any():
+                    break
+            passes.append(trace)
+        first, second = passes
+        for step, (a, b) in enumerate(zip(first, second, strict=False)):
+            if not (np.allclose(a, a[:1], equal_nan=True) and np.allclose(a, b, equal_nan=True)):
+                name = type(self.envs.envs[0].unwrapped).__name__
+                raise ValueError(
+                    f"{name} does not replay from a restored state: copies set to the same "
+                    f"state and given the same actions diverged at step {step + 1}, so every "
+                    "cost-to-go from rollouts would be wrong. Part of its state lives outside "
+                    "what get_state()/set_state() restore (a module global, a simulator shared "
+                    "by the copies, a generator other than the env's np_random): keep the whole "
+                    "state on the env instance, or give its unwrapped env exact "
+                    "get_state()/set_state() methods."
+                )
+        if len(first) != len(second):
+            raise ValueError("the two replays of the restored state ended at different steps.")
+
     def close(self) -> None:
         """Close the rollout envs."""
         self.envs.close()
@@ -212,4 +254,13 @@ class ClonedRollouts:
             expert = self._resolve_expert()  # type: ignore[attr-defined]
             make_env = copy_factory(self.env, self.wrap_training_env, expert, "Rollouts")  # type: ignore[attr-defined]
             self._cost_to_go = CostToGo(make_env, self._rollout_copies(), self.rollout_horizon)
+            self._cost_to_go.check_replay()
         return self._cost_to_go
+
+
+def _flat(obs: Any) -> np.ndarray:
+    """A VecEnv's observations as one (n_envs, d) float array (Dict observations joined)."""
+    parts = [obs[key] for key in sorted(obs)] if isinstance(obs, dict) else [obs]
+    return np.concatenate(
+        [np.asarray(part, dtype=np.float64).reshape(len(part), -1) for part in parts], axis=1
+    )

@@ -104,6 +104,15 @@ class ForwardTraining(ImitationAlgorithm):
 
     def _before_learn(self, total_timesteps: int) -> None:
         """Choose the blocks from the budget (``steps_per_policy=None``), or warn."""
+        if self._finished():
+            warnings.warn(
+                f"ForwardTraining has trained all its {self.n_policies} policies (one per block "
+                f"of {self.steps_per_policy} steps), so learn() collects nothing more. To train "
+                "further, start a new ForwardTraining with more blocks (a smaller "
+                "steps_per_policy, or a larger budget at its first learn).",
+                stacklevel=3,
+            )
+            return
         if self._round > 0:
             return
         budget = total_timesteps - self.num_timesteps
@@ -201,6 +210,14 @@ class ForwardTraining(ImitationAlgorithm):
         stats = self.learner.update(self.dataset, new_indices, self._round)
         stats["policy_index"] = block
         return stats
+
+    def _warm_start_refusal(self) -> str | None:
+        return (
+            "forward training fits policy j on the states its round reaches at block j's time "
+            "steps, so data collected before its first round has no block to train. Pretrain "
+            "with BC(...).fit(dataset), or continue the run that wrote the file with "
+            "resume(folder)."
+        )
 
     def _trained_module(self) -> tuple[torch.nn.Module, torch.optim.Optimizer | None]:
         """The policy of this round's block, with its own optimizer."""

@@ -108,6 +108,22 @@ class HGDAgger(ImitationAlgorithm):
         self._takeover: np.ndarray | None = None
         self._round_steps = 0
         super().__init__(policy, env, expert, **kwargs)
+        if self.gate == "expert" and self.expert is not None:  # refused now, not in round 2
+            self._check_expert_gate(self.n_envs)
+
+    def _check_expert_gate(self, n_envs: int) -> None:
+        """An expert that gates by itself: it says when it takes over, watching one env."""
+        if not isinstance(self.expert, InterveningExpert):
+            raise ValueError(
+                f"gate='expert' needs an expert that says when it takes over (an "
+                f"'intervening' attribute, as HumanExpert has); {self.expert!r} does not: "
+                "give gate a discrepancy threshold (a number) instead, or leave gate=None."
+            )
+        if n_envs != 1:
+            raise ValueError(
+                f"An expert that gates by itself (here {self.expert!r}) watches one env; "
+                f"the training env has {n_envs}: use n_envs=1."
+            )
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_takeover", "_round_steps"]
@@ -122,17 +138,8 @@ class HGDAgger(ImitationAlgorithm):
         if callable(gate):
             return np.asarray(gate(obs, labels, learner), dtype=bool).reshape(len(labels))
         if gate == "expert" or (gate is None and isinstance(self.expert, InterveningExpert)):
-            if not isinstance(self.expert, InterveningExpert):
-                raise ValueError(
-                    f"gate='expert' needs an expert that says when it takes over (an "
-                    f"'intervening' attribute, as HumanExpert has); {self.expert!r} does not: "
-                    "give gate a discrepancy threshold (a number) instead."
-                )
-            if len(labels) != 1:
-                raise ValueError(
-                    f"An expert that gates by itself (here {self.expert!r}) watches one env; "
-                    f"the training env has {len(labels)}: use n_envs=1."
-                )
+            self._check_expert_gate(len(labels))
+            assert isinstance(self.expert, InterveningExpert)
             return np.array([bool(self.expert.intervening)])
         threshold = 0.5 if gate is None else float(gate)
         return action_discrepancy(self.action_space, labels, learner) > threshold

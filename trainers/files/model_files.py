@@ -51,9 +51,32 @@ def read_model_file(path: str | os.PathLike[str] | io.BufferedIOBase) -> tuple[b
     A path without suffix that does not exist is tried with ``.zip``, as SB3 does.
     """
     if isinstance(path, str | os.PathLike):
+        _check_model_path(pathlib.Path(path))
         with save_util.open_path(pathlib.Path(path), "r", suffix="zip") as file:
             return file.read(), str(getattr(file, "name", path))
     return path.read(), str(getattr(path, "name", repr(path)))
+
+
+def _check_model_path(path: pathlib.Path) -> None:
+    """Refuse a path that holds no model, in one line that names what is there instead.
+
+    Raises:
+        FileNotFoundError: For a missing file (SB3 would name ``path.zip.zip``) or a folder.
+    """
+    if path.is_dir():
+        found = sorted(p.name for p in path.glob("*.zip"))
+        hint = f"pass one of its files ({', '.join(found)})" if found else "it holds no .zip"
+        raise FileNotFoundError(
+            f"{path} is a folder, not a model file: {hint}, or resume the run with "
+            f"resume({str(path)!r})."
+        )
+    if path.exists() or (path.suffix != ".zip" and path.with_name(path.name + ".zip").exists()):
+        return
+    tried = str(path) if path.suffix == ".zip" else f"{path} (nor {path}.zip)"
+    folder = path.parent if str(path.parent) else pathlib.Path(".")
+    near = sorted(p.name for p in folder.glob("*.zip"))[:5] if folder.is_dir() else []
+    there = f" {folder} holds: {', '.join(near)}." if near else ""
+    raise FileNotFoundError(f"No model file {tried}: check the path.{there}")
 
 
 @dataclasses.dataclass

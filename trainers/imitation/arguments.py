@@ -22,6 +22,7 @@ __all__ = [
     "check_n_envs",
     "check_round_ends",
     "check_round_size",
+    "policy_from_name",
     "refuse_hedge",
     "renamed_arguments",
     "round_only_defaults",
@@ -57,6 +58,23 @@ def argument_names(trainer: type) -> list[str]:
         if "__init__" in vars(klass) and klass.__module__.startswith("dagger_gym"):
             names |= set(inspect.signature(klass.__init__).parameters)
     return sorted(names - {"self", "kwargs", "renamed", "_init_setup_model"})
+
+
+def policy_from_name(trainer: type, aliases: dict[str, type], name: str) -> type:
+    """The policy class an alias names (``"MlpPolicy"``), or one line naming the close one.
+
+    Raises:
+        ValueError: For an unknown alias (SB3 says only ``Policy MLPPolicy unknown``).
+    """
+    if name in aliases:
+        return aliases[name]
+    by_case = {alias.lower(): alias for alias in aliases}
+    close = by_case.get(str(name).lower()) or by_case.get(f"{str(name).lower()}policy")
+    hint = f" Did you mean {close!r}?" if close else did_you_mean(name, aliases)
+    raise ValueError(
+        f"Unknown policy {name!r} for {trainer.__name__}.{hint} Choose one of "
+        f"{sorted(aliases)}, or pass a policy class."
+    )
 
 
 def check_round_size(steps_per_round: Any) -> int:
@@ -96,6 +114,8 @@ def check_n_envs(n_envs: Any, env: Any) -> int:
 
 
 COLLECTORS = ("local", "ray")
+DEFAULT_WORKERS = 2
+"""Ray workers when ``collector="ray"`` and ``num_workers`` is left out."""
 
 
 def check_collector(
@@ -122,7 +142,17 @@ def check_collector(
             f"{did_you_mean(str(collector), COLLECTORS)}"
         )
     if collector == "local":
+        ray_only = {"num_workers": num_workers, "envs_per_worker": envs_per_worker}
+        given = [name for name, value in ray_only.items() if value is not None]
+        if given:
+            raise ValueError(
+                f"{' and '.join(given)} apply to collector='ray', and this trainer collects "
+                f"locally: pass collector='ray' to collect in Ray workers, or leave "
+                f"{' and '.join(given)} out (n_envs={n_envs} sets the local envs)."
+            )
         return 1, n_envs
+    if num_workers is None:
+        num_workers = DEFAULT_WORKERS
     for name, value in (("num_workers", num_workers), ("envs_per_worker", envs_per_worker)):
         if value is not None and (
             isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1

@@ -55,6 +55,7 @@ from dagger_gym.trainers.imitation.arguments import (
     check_n_envs,
     check_round_ends,
     check_round_size,
+    policy_from_name,
     renamed_arguments,
     round_only_defaults,
 )
@@ -138,7 +139,8 @@ class ImitationAlgorithm(
             the ``[ray]`` extra). With a seed, a Ray run's dataset equals a local run's with as
             many envs. The envs are built from the training env's spec (pass an id); the
             driver keeps one env for the spaces, and evaluates in this process.
-        num_workers: Ray actors (``collector="ray"``).
+        num_workers: Ray actors (``collector="ray"``; default 2). Refused with the local
+            collector, which has ``n_envs`` envs in this process.
         envs_per_worker: Envs per actor (default ``n_envs / num_workers``, 1 if ``n_envs``
             is 1): the run has ``num_workers * envs_per_worker`` envs.
         ray_address: The Ray cluster to attach to (``"auto"``: the one ``ray start`` runs;
@@ -184,7 +186,7 @@ class ImitationAlgorithm(
         tensorboard_log: str | None = None,
         verbose: int = 0,
         collector: str = "local",
-        num_workers: int = 2,
+        num_workers: int | None = None,
         envs_per_worker: int | None = None,
         ray_address: str | None = None,
         collector_kwargs: dict[str, Any] | None = None,
@@ -238,6 +240,9 @@ class ImitationAlgorithm(
         self._online_losses: list[float] = []
         if _init_setup_model:
             self._setup_model()
+
+    def _get_policy_from_name(self, policy_name: str) -> type[BasePolicy]:
+        return policy_from_name(type(self), self.policy_aliases, policy_name)
 
     def _resolve_expert(self) -> Expert:
         """The expert as an :class:`Expert`, checked against the training env."""

@@ -67,18 +67,53 @@ class ImitationFiles:
         """Read a dataset saved by :meth:`save_dataset` and make it this trainer's D.
 
         The dataset must be of this task (same spaces, cost vectors where this trainer uses
-        them). Samples of rounds after this trainer's last completed round (a run killed
-        between writing the dataset and the model) are dropped, so the dataset and the round
-        counter agree.
+        them). What happens to its rows depends on the trainer:
+
+        - A trainer that has run rounds (a loaded model, as ``resume`` loads it) takes the
+          file as its own D: rows of rounds after its last completed round (a run killed
+          between writing the dataset and the model) are dropped, so the dataset and the
+          round counter agree.
+        - A trainer that has run no round yet takes the file as a warm start (earlier data,
+          or demonstrations): every row is kept, as round 0, before the first round's data.
+          Round 1 is then the first round of this trainer's schedule, and every update that
+          reads all of D (the default ``warm_ftl``, ``ftl``, ``ftrl``, ``convex_ftl``) trains
+          on the loaded rows too. A trainer whose updates read only the new round's data
+          (``ogd``, ``hedge``, ``convex_ftl`` with ``fit_on="round"``, forward training)
+          refuses the file, since its rows would never be used. To continue the run that
+          wrote the file, use ``resume`` instead.
+
+        Raises:
+            ValueError: For a warm start this trainer's updates would ignore.
         """
         expected = self._make_dataset()
         dataset = AggregatedDataset.load(path, self.observation_space, self.action_space)
         check_compatible(dataset, expected, path)
-        dataset.truncate_to_round(self._round)
+        if self._round == 0:
+            refusal = self._warm_start_refusal()
+            if refusal is not None and len(dataset):
+                raise ValueError(
+                    f"{type(self).__name__} would never use the {len(dataset)} samples of "
+                    f"{path}: {refusal}"
+                )
+            dataset.rounds[:] = 0  # earlier data: before this trainer's round 1
+        else:
+            dataset.truncate_to_round(self._round)
         self.dataset = dataset
         if len(dataset):
             self._next_episode = max(self._next_episode, int(dataset.episodes.max()) + 1)
         return dataset
+
+    def _warm_start_refusal(self) -> str | None:
+        """Why data loaded before the first round would go unused (None if it is used)."""
+        learner = getattr(self, "learner", None)
+        if learner is None or learner.reads_all_rounds:
+            return None
+        return (
+            f"its learner ({type(learner).__name__}) trains on each new round's data alone. "
+            "Warm-start with a learner that reads all of D (learner='warm_ftl', 'ftl', "
+            "'ftrl' or 'convex_ftl'), pretrain with BC(...).fit(dataset), or continue the run "
+            "that wrote the file with resume(folder)."
+        )
 
     @classmethod
     def load(  # type: ignore[override]
@@ -117,8 +152,8 @@ class ImitationFiles:
                 cls,
                 kwargs["collector_type"],
                 n_envs=1,
-                num_workers=1,
-                envs_per_worker=1,
+                num_workers=None,
+                envs_per_worker=None,
                 round_ends="steps",
             )
         n_envs = int(kwargs.pop("n_envs", 1))

@@ -59,8 +59,10 @@ def hindsight_loss(learner: OnlineLearner, dataset: AggregatedDataset) -> float:
     """Loss of the current policy on every round's data (rounds weighted equally, eq. 2).
 
     The new policy stands in for the best policy in hindsight, so that ``online loss - this``
-    estimates the average regret of equation 3.
+    estimates the average regret of equation 3. Rows of round 0 (data loaded before the first
+    round: a warm start) had no online loss, so they are left out.
     """
     rounds = dataset.rounds
-    losses = [learner.mean_loss(dataset, np.flatnonzero(rounds == r)) for r in np.unique(rounds)]
+    played = [r for r in np.unique(rounds) if r > 0]
+    losses = [learner.mean_loss(dataset, np.flatnonzero(rounds == r)) for r in played]
     return float(np.nanmean(losses)) if losses else float("nan")

@@ -20,7 +20,7 @@ from dagger_gym.experts import Expert, as_expert, check_action_space, expert_for
 from dagger_gym.trainers.collectors.env_copies import EnvWrapper
 from dagger_gym.wrappers import QueryExpert
 
-__all__ = ["prepare_training_env", "resolve_expert"]
+__all__ = ["check_observation_space", "prepare_training_env", "resolve_expert"]
 """A trainer's ``wrap_training_env``: wraps one env with the expert that labels it."""
 
 
@@ -42,13 +42,18 @@ def resolve_expert(
         ValueError: If no expert is given and none is shipped for the task.
     """
     if isinstance(env, str):
+        made = gym.make(env, **(env_kwargs or {}))
+        check_observation_space(made.observation_space, env)
         if expert is None:
             resolved = expert_for(env, **(env_kwargs or {}))
-            check_action_space(resolved, gym.make(env, **(env_kwargs or {})).action_space)
+            check_action_space(resolved, made.action_space)
             return resolved
-        action_space = gym.make(env, **(env_kwargs or {})).action_space
+        action_space = made.action_space
+        if expert == "env":
+            _check_env_expert(made, env)
         source: Any = env
     elif isinstance(env, VecEnv):
+        check_observation_space(env.observation_space, type(env).__name__)
         action_space = env.action_space
         source = env.get_attr("spec", [0])[0]
         if source is None and expert is None:
@@ -57,12 +62,69 @@ def resolve_expert(
                 "(an SB3 model, a callable, a dagger_gym Expert, or 'env')."
             )
         source = getattr(source, "id", source)
+        if expert == "env":
+            _check_env_expert(env, source)
     else:
+        check_observation_space(env.observation_space, getattr(env.spec, "id", None) or env)
         action_space = env.action_space
         source = env
+        if expert == "env":
+            _check_env_expert(env, getattr(env.spec, "id", None))
     resolved = expert_for(source) if expert is None else as_expert(expert, action_space)
     check_action_space(resolved, action_space, where="training env")
     return resolved
+
+
+_OBSERVATION_SPACES = (
+    gym.spaces.Box,
+    gym.spaces.Discrete,
+    gym.spaces.MultiDiscrete,
+    gym.spaces.MultiBinary,
+)
+
+
+def check_observation_space(space: gym.Space[Any], env: Any) -> None:
+    """Observations SB3's policies take: Box, Discrete, MultiDiscrete, MultiBinary, a Dict of them.
+
+    Raises:
+        TypeError: For another space (Text, Graph, Sequence, Tuple, ...), before SB3 fails on
+            it with an unrelated message.
+    """
+    parts = space.spaces.values() if isinstance(space, gym.spaces.Dict) else [space]
+    for part in parts:
+        if not isinstance(part, _OBSERVATION_SPACES):
+            name = env if isinstance(env, str) else type(getattr(env, "unwrapped", env)).__name__
+            raise TypeError(
+                f"{name} has {type(part).__name__} observations, which SB3's policies "
+                "cannot take: they take Box, Discrete, MultiDiscrete, MultiBinary, or a Dict of "
+                "these. Encode the observations with a gymnasium.ObservationWrapper (e.g. text "
+                "as a Box of character codes) and pass the wrapped env."
+            )
+
+
+def _check_env_expert(env: gym.Env[Any, Any] | VecEnv, name: Any) -> None:
+    """``expert="env"`` needs an env with its own ``expert_action()``: refuse at construction.
+
+    Raises:
+        ValueError: Naming the env and the experts to use instead.
+    """
+    if isinstance(env, VecEnv):
+        try:
+            env.get_attr("expert_action", [0])
+            return
+        except AttributeError:
+            unwrapped = env.get_attr("unwrapped", [0])[0]
+    else:
+        unwrapped = env.unwrapped
+        if callable(getattr(unwrapped, "expert_action", None)):
+            return
+    task = name if name is not None else type(unwrapped).__name__
+    raise ValueError(
+        f"expert='env' asks the env for its own expert_action(), and {task}'s env "
+        f"({type(unwrapped).__name__}) has none. Leave expert= out to use the expert "
+        "dagger-gym ships for the task (dagger_gym.experts.expert_for), or pass an SB3 model, "
+        "a callable on a batch of observations, or a dagger_gym Expert."
+    )
 
 
 def prepare_training_env(

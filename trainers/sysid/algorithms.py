@@ -115,11 +115,6 @@ class SysIDAlgorithm(ModelBasedAlgorithm):
                 f"collector={collector!r} is for the imitation trainers (DAgger, SEARN, ...): "
                 'leave collector="local".'
             )
-        if expert is not None and expert != "env" and not isinstance(expert, EnvExpert):
-            raise ValueError(
-                "system identification uses the env's own expert (expert_action(), for nu_e and "
-                f"nu_en); pass expert=None, not {type(expert).__name__}."
-            )
         self._init_model_based(return_best, checkpoint_dir, verbose, seed)
         self.transitions_per_round = check_count(transitions_per_round, "transitions_per_round")
         self.n_eval_episodes = check_count(n_eval_episodes, "n_eval_episodes", minimum=0)
@@ -146,6 +141,11 @@ class SysIDAlgorithm(ModelBasedAlgorithm):
                 model_class, n, self.task.u_ref.shape[1], self.task, self.model_kwargs, seed
             )
             self.dataset = Transitions(n, self.task.u_ref.shape[1])
+        if expert is not None and expert != "env" and not isinstance(expert, EnvExpert):
+            raise ValueError(
+                "system identification uses the env's own expert (expert_action(), for nu_e and "
+                f"nu_en); pass expert=None, not {type(expert).__name__}."
+            )
 
     # ------------------------------------------------------------------ the reduction's pieces
     def _plan(self, size: int) -> tuple[int, int]:
@@ -199,6 +199,16 @@ class SysIDAlgorithm(ModelBasedAlgorithm):
         online_loss = self.model.prediction_error(new.states, new.controls, new.next_states, steps)
         self.model.update(new.states, new.controls, new.next_states, steps)
         return {"online_loss": online_loss}
+
+    def _learn_prior(self) -> None:
+        if self.model is None:
+            raise ValueError(
+                f"{type(self).__name__} has no model yet: pass env= to the constructor before "
+                "load_dataset."
+            )
+        steps = self.dataset.steps if self.model.time_varying else None
+        data = self.dataset
+        self.model.update(data.states, data.controls, data.next_states, steps)
 
     def _solve(self) -> dict[str, float]:
         """Optimal control in the learned model (the previous controller if the solver fails)."""

@@ -186,7 +186,13 @@ class ModelBasedAlgorithm(RoundAlgorithm):
         return self.dataset.save(path)
 
     def load_dataset(self, path: str | os.PathLike[str]) -> Transitions:
-        """Make the transitions in ``path`` this trainer's D (rows after its last round dropped).
+        """Make the transitions in ``path`` this trainer's D.
+
+        A trainer that has run rounds (a loaded one, as ``resume`` loads it) drops the rows of
+        rounds after its last one (a run killed between its two files). A trainer that has run
+        no round takes the file as a warm start: every row is kept, as round 0, and its model
+        learns from them at once (:meth:`_learn_prior`), so the first round's controller is
+        planned in a model of the loaded data.
 
         Raises:
             ValueError: For a file of other dimensions than this trainer's model.
@@ -199,8 +205,18 @@ class ModelBasedAlgorithm(RoundAlgorithm):
                 f"{path} holds transitions of (state, control) dimensions {found}; this "
                 f"{type(self).__name__} learns {expected}: pass the dataset of this task."
             )
-        self.dataset = dataset.select(dataset.rounds <= self._round)
+        if self._round == 0:
+            dataset.rounds[:] = 0
+            self.dataset = dataset
+            if len(dataset):
+                self._learn_prior()
+        else:
+            self.dataset = dataset.select(dataset.rounds <= self._round)
         return self.dataset
+
+    def _learn_prior(self) -> None:
+        """Fit the model to D loaded before the first round (a warm start)."""
+        raise NotImplementedError
 
     @classmethod
     def load(

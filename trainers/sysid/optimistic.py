@@ -118,14 +118,14 @@ class OptimisticSysID(ModelBasedAlgorithm):
         seed: int | None = None,
         expert: Any = None,
     ) -> None:
+        _check_arguments(delta, replan, gamma, radius_scale)
+        self._init_model_based(False, checkpoint_dir, verbose, seed)
+        self.env = self._make_env(env)
         if expert is not None and expert != "env" and not isinstance(expert, EnvExpert):
             raise ValueError(
                 "OptimisticSysID learns from its own exploration, with no expert (Algorithm "
                 f"5.1): pass expert=None, not {type(expert).__name__}."
             )
-        _check_arguments(delta, replan, gamma, radius_scale)
-        self._init_model_based(False, checkpoint_dir, verbose, seed)
-        self.env = self._make_env(env)
         self.n_states = int(self.env.observation_space.n)  # type: ignore[attr-defined]
         self.n_actions = int(self.env.action_space.n)  # type: ignore[attr-defined]
         self.cost_matrix = self._known_costs(cost_matrix)
@@ -314,6 +314,19 @@ class OptimisticSysID(ModelBasedAlgorithm):
             steps_collected=len(rows),
             extras={"round_steps": float(len(rows))},
         )
+
+    def _learn_prior(self) -> None:
+        """Count the loaded transitions (their costs are not this trainer's: regret is its own)."""
+        data = self.dataset
+        index = tuple(
+            c[:, 0].astype(np.int64) for c in (data.states, data.controls, data.next_states)
+        )
+        if any(((i < 0) | (i >= n)).any() for i, n in zip(index, self.counts.shape, strict=True)):
+            raise ValueError(
+                f"The dataset holds states or actions outside this MDP's {self.counts.shape[0]} "
+                f"states and {self.counts.shape[1]} actions: pass the dataset of this task."
+            )
+        np.add.at(self.counts, index, 1)
 
     def _update(self, new_indices: np.ndarray) -> dict[str, float]:
         """Count the round's transitions (the model is the counts) and its costs."""

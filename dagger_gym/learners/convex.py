@@ -83,7 +83,7 @@ class ConvexFTL(OnlineLearner):
             raise ValueError(f"fit_on must be 'all' (D) or 'round' (D_i), got {fit_on!r}.")
         self.fit_on = fit_on
 
-    @property  # type: ignore[override]
+    @property
     def reads_all_rounds(self) -> bool:  # type: ignore[override]
         """Follow-the-Leader on D reads every round; ``fit_on="round"`` only the new one."""
         return self.fit_on == "all"

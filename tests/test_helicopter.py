@@ -420,7 +420,7 @@ def test_observe_pending_must_be_a_bool():
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_rgb_array_frame_shows_the_helicopter_in_both_panels(env_id):
-    from dagger_gym.envs.helicopter.render import BODY, TRAIL
+    from dagger_gym.envs.helicopter.render import BODY, FRAME_SHAPE, PANEL, PANEL_TOP, TRAIL
 
     env = gym.make(env_id, render_mode="rgb_array")
     assert env.metadata["render_modes"] == ["rgb_array"] and env.metadata["render_fps"] == 10
@@ -429,12 +429,13 @@ def test_rgb_array_frame_shows_the_helicopter_in_both_panels(env_id):
     for _ in range(30):
         env.step(env.unwrapped.expert_action())
     frame = env.render()
-    assert frame.shape == (240, 480, 3) and frame.dtype == np.uint8
-    for panel in (frame[:, :240], frame[:, 240:]):
+    assert frame.shape == FRAME_SHAPE == (308, 480, 3) and frame.dtype == np.uint8
+    panels = frame[PANEL_TOP : PANEL_TOP + PANEL]  # without the titles and the legend
+    for panel in (panels[:, :PANEL], panels[:, PANEL:]):
         assert np.all(panel == BODY, axis=-1).sum() > 20
         assert len(np.unique(panel.reshape(-1, 3), axis=0)) > 4
     if "Funnel" in env_id:  # the helicopter moved: its trail is drawn, the frame changed
-        assert np.all(frame == TRAIL, axis=-1).sum() > 20
+        assert np.all(panels == TRAIL, axis=-1).sum() > 20
         assert np.abs(frame.astype(int) - first).sum() > 0
 
 

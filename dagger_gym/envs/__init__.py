@@ -5,7 +5,10 @@ expert, render, and a ``registration`` module whose ``register()`` adds its ids 
 :func:`dagger_gym.envs.registry.register_tasks`. :data:`FAMILIES` is the explicit list. What
 the families share: :mod:`~dagger_gym.envs.cloning` (``get_state``/``set_state``, the
 generator's key), :mod:`~dagger_gym.envs.discrete_actions` (one command in [-1, 1] as
-``Box`` or ``Discrete(K)``) and :mod:`dagger_gym.info_keys` (``info["task_metrics"]``).
+``Box`` or ``Discrete(K)``), :mod:`~dagger_gym.envs.arguments` (number arguments checked with
+their names), :mod:`~dagger_gym.envs.text` (words in the numpy-drawn frames),
+:mod:`~dagger_gym.envs.mujoco_gl` (MuJoCo's OpenGL backend on a machine without a display) and
+:mod:`dagger_gym.info_keys` (``info["task_metrics"]``).
 ``docs/adding-a-task.md`` lists what a new family provides.
 """
 

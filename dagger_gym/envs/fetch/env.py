@@ -14,6 +14,13 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
+from dagger_gym.envs.fetch.expert import pick_and_place_action, push_action, reach_action
+from dagger_gym.envs.mujoco_gl import check_window, choose_mujoco_gl, offscreen_hint
+from dagger_gym.info_keys import TASK_METRICS_KEY
+
+choose_mujoco_gl()  # before MuJoCo is imported: EGL or OSMesa where there is no display
+
 try:
     import mujoco
     from gymnasium_robotics.envs.fetch.pick_and_place import MujocoFetchPickAndPlaceEnv
@@ -24,10 +31,6 @@ except ImportError as error:  # the optional extra is not installed
         f"The DaggerGym/Fetch tasks run on MuJoCo and gymnasium-robotics, which are not installed "
         f'({error}); install them with: pip install "dagger-gym[mujoco]"'
     ) from error
-
-from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
-from dagger_gym.envs.fetch.expert import pick_and_place_action, push_action, reach_action
-from dagger_gym.info_keys import TASK_METRICS_KEY
 
 __all__ = ["FetchPickAndPlaceEnv", "FetchPushEnv", "FetchReachEnv"]
 
@@ -63,6 +66,18 @@ class _DaggerGymFetch:
     ``TimeLimit`` around it is outside the unwrapped env: use
     :class:`~dagger_gym.wrappers.CloneState` (as the trainers do) or
     :func:`~dagger_gym.envs.cloning.get_env_state` to save its counter too.
+
+    ``pickle`` and ``copy.deepcopy`` carry that snapshot as well (gymnasium-robotics' own
+    pickling rebuilds a fresh env from the constructor's arguments): a copy made mid-episode
+    continues the episode, step for step as the original would.
+
+    ## Rendering
+
+    ``render_mode="human"`` opens a GLFW window: on a Linux machine without a display the
+    constructor raises a ``RuntimeError`` saying so (GLFW would abort the process at the first
+    frame). ``"rgb_array"`` renders offscreen: where ``MUJOCO_GL`` is unset and there is no
+    display, importing this module sets it to ``egl`` (or ``osmesa``), see
+    :mod:`dagger_gym.envs.mujoco_gl`.
     """
 
     _expert_kind = ""
@@ -73,6 +88,7 @@ class _DaggerGymFetch:
     # Declared for the type checker; gymnasium-robotics sets them.
     model: Any
     data: Any
+    action_space: Any
     goal: np.ndarray
     np_random: np.random.Generator
 
@@ -81,10 +97,26 @@ class _DaggerGymFetch:
             raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}.")
         if max_steps < 1:
             raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}.")
+        check_window(kwargs.get("render_mode"))
         self.max_steps = int(max_steps)
         self._steps = 0
         self._started = False
         super().__init__(**kwargs)  # type: ignore[call-arg]
+        self._arguments = {"max_steps": self.max_steps, **kwargs}
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The constructor's arguments and, mid-episode, :meth:`get_state`'s snapshot."""
+        return {
+            "arguments": self._arguments,
+            "episode": self.get_state() if self._started else None,
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Rebuild the env from its arguments, then restore the episode (for pickle and copy)."""
+        fresh = type(self)(**state["arguments"])
+        self.__dict__.update(fresh.__dict__)
+        if state["episode"] is not None:
+            self.set_state(state["episode"])
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -100,15 +132,29 @@ class _DaggerGymFetch:
 
         Raises:
             RuntimeError: Before the first reset.
+            ValueError: If the action is not 4 finite numbers.
         """
         if not self._started:
             raise RuntimeError("step() needs an episode in progress: call reset() first.")
+        self._check_action(action)
         obs, reward, terminated, truncated, info = super().step(action)  # type: ignore[misc]
         self._steps += 1
         truncated = bool(truncated) or self._steps >= self.max_steps
         if terminated or truncated:
             info[TASK_METRICS_KEY] = {"success": float(info["is_success"])}
         return obs, float(reward), bool(terminated), truncated, info
+
+    def _check_action(self, action: Any) -> None:
+        """Refuse what is not 4 finite numbers (NaN would fling the gripper across the table)."""
+        try:
+            values = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            values = np.full(1, np.nan)
+        if values.shape != (4,) or not np.all(np.isfinite(values)):
+            raise ValueError(
+                f"The action must be 4 finite numbers (the action space is {self.action_space}), "
+                f"got {action!r}."
+            )
 
     def _site(self, name: str) -> np.ndarray:
         return self.data.site_xpos[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, name)]
@@ -151,10 +197,21 @@ class _DaggerGymFetch:
         Its render recomputes MuJoCo's positions (``mj_forward``), which the next step of the
         pick-and-place task reads (the fingers are free, so no step recomputes them): a
         rendered episode would drift from an unrendered one. The positions are put back.
+
+        Raises:
+            RuntimeError: Where MuJoCo cannot make an OpenGL context (imported with GLFW on a
+                machine without a display), saying which ``MUJOCO_GL`` to set.
         """
         kinematics = self._kinematics()
-        frame = super().render()  # type: ignore[misc]
-        self._restore_kinematics(kinematics)
+        try:
+            frame = super().render()  # type: ignore[misc]
+        except mujoco.FatalError as error:
+            hint = offscreen_hint()
+            if hint is None:
+                raise
+            raise RuntimeError(hint) from error
+        finally:
+            self._restore_kinematics(kinematics)
         return frame
 
     def get_state(self) -> dict[str, Any]:

@@ -115,8 +115,9 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
       actions. ``target(t)``, ``linearize(t)`` and ``cost_matrices()`` are in the
       observation's coordinates either way; hidden, ``linearize`` is the undelayed
       approximation of :func:`~dagger_gym.envs.helicopter.expert.observed_linearization`.
-    - ``render_mode``: None or ``"rgb_array"`` (a 240 x 480 frame: top-down and side views
-      with the target path, the helicopter's trail and its heading).
+    - ``render_mode``: None or ``"rgb_array"`` (a 308 x 480 frame: titled top-down and side
+      views with the target path, the helicopter's trail and its heading, a legend, the
+      grid's spacing and the step).
 
     ``get_state()``/``set_state()`` clone the whole state, the random generator included.
     :class:`~dagger_gym.envs.helicopter.batch.HelicopterBatch` steps N helicopters in one numpy
@@ -333,11 +334,12 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         return np.diag(weights), np.diag(self.task.control_weights)
 
     def render(self) -> np.ndarray | None:
-        """The frame ``(240, 480, 3)`` uint8 with ``render_mode="rgb_array"``, else None.
+        """The frame ``(308, 480, 3)`` uint8 with ``render_mode="rgb_array"``, else None.
 
         Left: seen from above (north up, east right), right: seen from the south (altitude up,
-        east right); the target path (grey), the target now (green ring), the helicopter's trail
-        (orange) and the helicopter with its nose (red and black).
+        east right), each titled; the target path (grey), the target now (green ring), the
+        helicopter's trail (orange) and the helicopter with its nose (red and black), named in
+        the legend under them, with the grid's spacing and the step's bar.
         """
         if self._renderer is None:
             return None

@@ -1,10 +1,11 @@
-"""The helicopter's ``rgb_array`` frame, drawn with numpy only (no plotting library per frame).
+"""The helicopter's ``rgb_array`` frame, drawn with numpy (and Pillow for the words).
 
-Two 240 x 240 panels side by side: seen from above (north up, east right) and seen from the
-south (altitude up, east right), on one scale fitted to the task's target path. The background
-(grid and target path) is drawn once per env; a frame adds the helicopter's trail, the target at
-this step, the helicopter, its nose and (seen from the south) its rotor's tilt, and a bar of the
-episode's progress.
+Two 240 x 240 panels side by side, each titled: seen from above (north up, east right) and seen
+from the south (altitude up, east right), on one scale fitted to the task's target path, the
+grid's spacing written under them. The background (titles, grid, target path, legend) is drawn
+once per env; a frame adds the helicopter's trail, the target at this step, the helicopter, its
+nose and (seen from the south) its rotor's tilt, and a bar of the episode's progress labelled
+with the step.
 """
 
 from __future__ import annotations
@@ -14,11 +15,17 @@ from collections.abc import Sequence
 import numpy as np
 
 from dagger_gym.envs.helicopter.tasks import HelicopterTask
+from dagger_gym.envs.text import draw_legend, draw_text
 
-__all__ = ["FRAME_SHAPE", "HelicopterRenderer"]
+__all__ = ["FRAME_SHAPE", "PANEL", "PANEL_TOP", "HelicopterRenderer"]
 
 PANEL = 240
-FRAME_SHAPE = (PANEL, 2 * PANEL, 3)
+PANEL_TOP = 20
+"""Rows above the panels, for their titles; the panels are ``frame[PANEL_TOP:PANEL_TOP+PANEL]``."""
+FOOTER = 48
+"""Rows below the panels: the legend, and the progress bar with the step."""
+FRAME_SHAPE = (PANEL_TOP + PANEL + FOOTER, 2 * PANEL, 3)
+TEXT = (40, 40, 40)
 BACKGROUND = (247, 247, 244)
 GRID = (226, 226, 222)
 BORDER = (150, 150, 150)
@@ -100,7 +107,8 @@ class HelicopterRenderer:
         half = max(spans.max() / 2 + 2.5, 4.0)  # metres from the centre to a panel's edge
         self._scale = (PANEL / 2 - 8) / half  # pixels per metre
         self._trail: list[tuple[float, float, float]] = []
-        self._background = self._draw_background(north, east, -down, 1.0 if half < 8 else 5.0)
+        self._spacing = 1.0 if half < 8 else 5.0
+        self._background = self._draw_background(north, east, -down, self._spacing)
 
     def _top(self, north: np.ndarray, east: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pixel rows and columns of the left panel (north up, east right)."""
@@ -122,8 +130,9 @@ class HelicopterRenderer:
     def _draw_background(
         self, north: np.ndarray, east: np.ndarray, altitude: np.ndarray, spacing: float
     ) -> np.ndarray:
-        image = np.empty(FRAME_SHAPE, dtype=np.uint8)
-        image[:] = BACKGROUND
+        frame = np.empty(FRAME_SHAPE, dtype=np.uint8)
+        frame[:] = BACKGROUND
+        image = frame[PANEL_TOP : PANEL_TOP + PANEL]
         for panel, vertical_axis in enumerate((0, 2)):  # north, then altitude, up the panel
             for value in self._grid_values(1, spacing):  # east: columns of both panels
                 col = (panel + 0.5) * PANEL + (value - self._center[1]) * self._scale
@@ -136,7 +145,20 @@ class HelicopterRenderer:
         image[:, PANEL - 1 : PANEL + 1] = BORDER
         image[[0, -1], :] = BORDER
         image[:, [0, -1]] = BORDER
-        return image
+        titles = ("From above: north up, east right", "From the south: altitude up, east right")
+        for panel, title in enumerate(titles):
+            draw_text(frame, title, 3, round((panel + 0.5) * PANEL), TEXT, 11, "center")
+        legend = [
+            (TARGET_PATH, "target path"),
+            (TARGET_NOW, "target now"),
+            (TRAIL, "flown path"),
+            (BODY, "helicopter"),
+            (NOSE, "nose, rotor"),
+        ]
+        draw_legend(frame, legend, PANEL_TOP + PANEL + 3, 6, TEXT, 11)
+        grid = f"grid {spacing:g} m"
+        draw_text(frame, grid, PANEL_TOP + PANEL + 3, 2 * PANEL - 6, TEXT, 11, "right")
+        return frame
 
     def restart(self, state: Sequence[float]) -> None:
         """Forget the trail; it starts at ``state``'s position (a new episode or a restore)."""
@@ -147,8 +169,9 @@ class HelicopterRenderer:
         self._trail.append((state[3], state[4], state[5]))
 
     def frame(self, state: Sequence[float], t: int) -> np.ndarray:
-        """The frame ``(240, 480, 3)`` uint8 at step ``t`` with the helicopter in ``state``."""
-        image = self._background.copy()
+        """The frame (:data:`FRAME_SHAPE`, uint8) at step ``t`` with the helicopter in ``state``."""
+        frame = self._background.copy()
+        image = frame[PANEL_TOP : PANEL_TOP + PANEL]
         target = self.task.x_ref[t]
         row, col = self._top(target[3], target[4])
         _draw_disc(image, row, col, 6, TARGET_NOW, 0, ring=True)
@@ -158,9 +181,20 @@ class HelicopterRenderer:
         _draw_line(image, *self._top(trail[:, 0], trail[:, 1]), TRAIL, 0, width=2)
         _draw_line(image, *self._side(trail[:, 1], -trail[:, 2]), TRAIL, 1, width=2)
         self._draw_helicopter(image, state)
-        done = round((2 * PANEL - 2) * min(t / self.task.horizon, 1.0))
-        image[PANEL - 4 : PANEL - 1, 1 : 1 + done] = PROGRESS
-        return image
+        self._draw_progress(frame, t)
+        return frame
+
+    def _draw_progress(self, frame: np.ndarray, t: int) -> None:
+        """The bar of the episode's progress, after its label ``step t / horizon``."""
+        top = PANEL_TOP + PANEL + 27
+        horizon = self.task.horizon
+        label = f"step {t} / {horizon}"
+        left = 6 + draw_text(frame, label, top - 2, 6, TEXT, 11) + 8
+        right = 2 * PANEL - 6
+        frame[top + 3 : top + 13, left:right] = BORDER
+        frame[top + 4 : top + 12, left + 1 : right - 1] = BACKGROUND
+        done = round((right - left - 2) * min(t / horizon, 1.0))
+        frame[top + 4 : top + 12, left + 1 : left + 1 + done] = PROGRESS
 
     def _draw_helicopter(self, image: np.ndarray, state: Sequence[float]) -> None:
         north, east, down = state[3], state[4], state[5]

@@ -18,6 +18,7 @@ except ImportError as error:  # the optional extra is not installed
         'it with: pip install "dagger-gym[highway]"'
     ) from error
 
+from dagger_gym.envs.arguments import check_number
 from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
 from dagger_gym.envs.highway.expert import IDMMobilExpert
 from dagger_gym.envs.highway.observation import FEATURES, FastKinematicObservation
@@ -127,11 +128,8 @@ class HighwayEnv(gym.Env[np.ndarray, np.int64]):
         ):
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
                 raise ValueError(f"{name} must be an integer >= {low}, got {value!r}.")
-        if not (vehicles_density > 0 and duration > 0):
-            raise ValueError(
-                f"vehicles_density and duration must be > 0, got {vehicles_density!r} and "
-                f"{duration!r}."
-            )
+        vehicles_density = check_number("vehicles_density", vehicles_density, positive=True)
+        duration = check_number("duration", duration, positive=True)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, got "

@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from dagger_gym.envs.arguments import check_flag, check_integer, check_number, check_size
 from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
 from dagger_gym.envs.kart.camera import Camera
 from dagger_gym.envs.kart.steering import SteeringActions
@@ -52,25 +53,39 @@ def build_race(
         **rules: :class:`~dagger_gym.envs.kart.task.RaceConfig`'s fields.
 
     Raises:
-        ValueError: For a bad image size, track or rule, naming the argument.
+        ValueError: For a bad image size, track or rule, naming the argument and what it takes.
+        TypeError: For an argument the kart does not take.
     """
-    if len(image_size) != 2 or min(int(v) for v in image_size) < 2:
-        raise ValueError(
-            f"image_size is (width, height) with both >= 2, e.g. (25, 19); got {image_size!r}."
-        )
+    width, height = check_size("image_size", image_size, 2, "(width, height), e.g. (25, 19)")
     unknown = set(rules) - set(RaceConfig.__dataclass_fields__)
     if unknown:
         raise TypeError(f"Unknown Kart argument(s) {sorted(unknown)}.")
-    config = RaceConfig(**rules)
-    if isinstance(config.max_steps, bool) or int(config.max_steps) < 1:
-        raise ValueError(f"max_steps must be a positive integer, got {config.max_steps!r}.")
-    if not config.steering_noise >= 0:
-        raise ValueError(f"steering_noise must be >= 0, got {config.steering_noise!r}.")
+    config = RaceConfig(**_checked_rules(rules))
     track: Track = make_track(
-        int(track_seed), float(track_length), float(road_width), float(min_bend_radius)
+        check_integer("track_seed", track_seed, 0),
+        check_number("track_length", track_length, positive=True),
+        check_number("road_width", road_width, positive=True),
+        check_number("min_bend_radius", min_bend_radius, positive=True),
     )
-    camera = Camera(track, int(image_size[0]), int(image_size[1]), grayscale, n_karts)
+    camera = Camera(track, width, height, check_flag("grayscale", grayscale), n_karts)
     return KartRace(track, camera, config, n_karts)
+
+
+_POSITIVE_RULES = ("speed", "period", "min_turn_radius", "lookahead")
+"""The rules that must be > 0 (the others are >= 0, and ``max_steps`` an integer >= 1)."""
+
+
+def _checked_rules(rules: dict[str, Any]) -> dict[str, Any]:
+    """``RaceConfig``'s fields of ``rules``, each checked, as ints and floats."""
+    checked: dict[str, Any] = {}
+    for name, value in rules.items():
+        if name == "max_steps":
+            checked[name] = check_integer(name, value, 1)
+        elif name in _POSITIVE_RULES:
+            checked[name] = check_number(name, value, positive=True)
+        else:
+            checked[name] = check_number(name, value, minimum=0.0)
+    return checked
 
 
 class KartEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -170,7 +185,7 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
     episode's noise and the random generator. A batched version of N karts stepped by one numpy
     call: ``gymnasium.make_vec("DaggerGym/Kart-v0", num_envs=N,
     vectorization_mode="vector_entry_point")``, and for SB3 and the trainers
-    :class:`~dagger_gym.envs.kart.vector.KartVecEnv`.
+    ``dagger_gym.envs.kart.KartVecEnv.make(N)`` (:class:`~dagger_gym.envs.kart.vector.KartVecEnv`).
 
     ## Version History
 
@@ -321,8 +336,9 @@ class KartEnv(gym.Env[np.ndarray, np.ndarray]):
             self._renderer = KartRenderer(self.track, self.race.camera)
         race = self.race
         frame = self._renderer.frame(
-            race.positions[0], race.headings[0], race.observe()[0], int(race.falls[0])
-        )
+            race.positions[0], race.headings[0], race.observe()[0], int(race.falls[0]),
+            race.lap_fraction(0),
+        )  # fmt: skip
         if self.render_mode == "human":
             self._renderer.show(frame, self.metadata["render_fps"])
             return None

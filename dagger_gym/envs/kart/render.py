@@ -2,8 +2,9 @@
 
 A frame is the whole track from above (the raster, shrunk by averaging blocks, computed once per
 renderer), with the ground the camera sees dotted in yellow and the kart as a blue disc with its
-heading, beside the egocentric image enlarged 8 times; one red tick per fall runs under it.
-``"human"`` mode shows the same frame in a pygame window.
+heading, beside the egocentric image enlarged 8 times; under it, the episode's falls (counted,
+and one red tick per fall), the lap covered and a legend, each labelled (words by Pillow,
+:mod:`dagger_gym.envs.text`). ``"human"`` mode shows the same frame in a pygame window.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 
 from dagger_gym.envs.kart.camera import Camera
 from dagger_gym.envs.kart.track import Track
+from dagger_gym.envs.text import draw_legend, draw_text
 
 __all__ = ["KartRenderer"]
 
@@ -25,6 +27,9 @@ BACKGROUND = np.array([25, 25, 30], dtype=np.uint8)
 KART = np.array([40, 90, 255], dtype=np.uint8)
 FOOTPRINT = np.array([255, 220, 0], dtype=np.uint8)
 FALL = np.array([230, 50, 50], dtype=np.uint8)
+TEXT = (225, 225, 225)
+TITLE = 18
+"""Rows above the camera image, for its title."""
 
 
 class KartRenderer:
@@ -55,14 +60,22 @@ class KartRenderer:
         keep &= cols < self.overview.shape[1]
         return rows[keep], cols[keep]
 
-    def frame(self, position: complex, heading: float, image: np.ndarray, falls: int) -> np.ndarray:
-        """One RGB frame, uint8, shape (max(overview height, view height + 40), ...).
+    def frame(
+        self,
+        position: complex,
+        heading: float,
+        image: np.ndarray,
+        falls: int,
+        lap_fraction: float | None = None,
+    ) -> np.ndarray:
+        """One RGB frame, uint8, shape (max(overview height, view height + 150), ...).
 
         Args:
             position: The kart's position (complex, metres).
             heading: Its heading (radians).
             image: Its egocentric image, (H, W, C) uint8.
-            falls: Falls so far in the episode (drawn as ticks).
+            falls: Falls so far in the episode (written, and drawn as ticks).
+            lap_fraction: The part of the lap covered, if known (written as a percentage).
         """
         top = self.overview.copy()
         footprint = self.camera.world_points(np.array([position]), np.array([heading]))[0]
@@ -81,16 +94,41 @@ class KartRenderer:
         view = np.repeat(np.repeat(image, VIEW_SCALE, axis=0), VIEW_SCALE, axis=1)
         if view.shape[2] == 1:
             view = np.repeat(view, 3, axis=2)
-        height = max(top.shape[0], view.shape[0] + 5 * PAD)
-        frame = np.empty((height, top.shape[1] + view.shape[1] + 2 * PAD, 3), dtype=np.uint8)
+        width = max(view.shape[1], 200)
+        height = max(top.shape[0], TITLE + view.shape[0] + 150)
+        frame = np.empty((height, top.shape[1] + width + 2 * PAD, 3), dtype=np.uint8)
         frame[:] = BACKGROUND
         frame[: top.shape[0], : top.shape[1]] = top
+        draw_text(frame, "Track from above", 4, 6, TEXT, 12, background=tuple(BACKGROUND))
         left = top.shape[1] + PAD
-        frame[PAD : PAD + view.shape[0], left : left + view.shape[1]] = view
-        tick_row = 2 * PAD + view.shape[0]
-        for fall in range(min(falls, view.shape[1] // 6)):
-            frame[tick_row : tick_row + PAD, left + 6 * fall : left + 6 * fall + 4] = FALL
+        draw_text(frame, "Camera: what the policy sees", PAD - 4, left, TEXT, 12)
+        frame[TITLE + PAD : TITLE + PAD + view.shape[0], left : left + view.shape[1]] = view
+        row = TITLE + 2 * PAD + view.shape[0]
+        size = f"{image.shape[1]} x {image.shape[0]} pixels, shown {VIEW_SCALE}x"
+        draw_text(frame, size, row - 6, left, TEXT, 11)
+        self._write_status(frame, row + 14, left, width, falls, lap_fraction)
         return frame
+
+    def _write_status(
+        self,
+        frame: np.ndarray,
+        row: int,
+        left: int,
+        width: int,
+        falls: int,
+        lap_fraction: float | None,
+    ) -> None:
+        """The falls (a count and a tick each), the lap covered and the legend."""
+        draw_text(frame, f"Falls this episode: {falls}", row, left, TEXT, 12)
+        row += 18
+        for fall in range(min(falls, width // 6)):
+            frame[row : row + PAD, left + 6 * fall : left + 6 * fall + 4] = FALL
+        row += PAD + 6
+        if lap_fraction is not None:
+            draw_text(frame, f"Lap covered: {100 * lap_fraction:.0f}%", row, left, TEXT, 12)
+            row += 20
+        legend = [(tuple(KART), "kart, heading"), (tuple(FOOTPRINT), "camera's ground")]
+        draw_legend(frame, legend, row, left, TEXT, 11, right=left + width)
 
     def show(self, frame: np.ndarray, fps: float) -> None:
         """Show ``frame`` in the pygame window (opened on first use), at most ``fps`` per second.

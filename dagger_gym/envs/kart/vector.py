@@ -235,7 +235,13 @@ class KartVectorEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         images = self.race.observe()
         race = self.race
         return tuple(
-            self._renderer.frame(race.positions[k], race.headings[k], images[k], int(race.falls[k]))
+            self._renderer.frame(
+                race.positions[k],
+                race.headings[k],
+                images[k],
+                int(race.falls[k]),
+                race.lap_fraction(k),
+            )
             for k in range(self.num_envs)
         )
 

@@ -19,6 +19,8 @@ def _check_arguments(rows: int, columns: int, slip: float) -> None:
             raise ValueError(f"{name} must be a positive int; got {value!r}.")
     if rows * columns < 2:
         raise ValueError("The grid needs at least 2 cells (a start and a goal).")
+    if isinstance(slip, (bool, np.bool_)) or not isinstance(slip, (int, float, np.number)):
+        raise ValueError(f"slip must be a probability in [0, 1]; got {slip!r}.")
     if not 0.0 <= slip <= 1.0:
         raise ValueError(f"slip must be a probability in [0, 1]; got {slip!r}.")
 
@@ -89,14 +91,15 @@ class GridWorldEnv(TabularMDPEnv):
 
     ## Episode End
 
-    Terminates on entering the goal; the registered id truncates after 100 steps.
+    Terminates on entering the goal (a further ``step`` raises a ``RuntimeError``: call
+    ``reset()``); the registered id truncates after 100 steps.
 
     ## Arguments
 
     - ``rows`` (4), ``columns`` (4): the grid's size.
     - ``slip`` (0.2): probability of moving perpendicular to the chosen direction.
-    - ``render_mode``: ``"rgb_array"`` (the grid, the agent's cell dark, the goal green),
-      ``"ansi"`` or None.
+    - ``render_mode``: ``"rgb_array"`` (the grid, the agent's cell dark, the goal green, the
+      cells numbered, with a legend and the rules), ``"ansi"`` or None.
 
     ``transition_matrix``, ``cost_matrix``, ``expert_action()`` (the optimal action) and
     ``get_state()`` / ``set_state()`` as for every tabular env.
@@ -116,6 +119,14 @@ class GridWorldEnv(TabularMDPEnv):
         super().__init__(P, cost, start, goal, (rows, columns), render_mode)
         self.rows, self.columns, self.slip = rows, columns, slip
         self.goal = rows * columns - 1
+
+    def render_labels(self) -> dict[int, str]:
+        """The start and the goal, named in the frame."""
+        return {0: "start", self.goal: "goal"}
+
+    def render_notes(self) -> list[str]:
+        """The rules, under the frame's legend."""
+        return [f"moves slip sideways with p = {self.slip:g}", "each move costs 1"]
 
     def steps_to_goal(self, policy: np.ndarray) -> np.ndarray:
         """Expected number of moves from each cell to the goal under ``policy`` (S,), 0 at the goal.

@@ -83,8 +83,8 @@ class RiverSwimEnv(TabularMDPEnv):
     ## Arguments
 
     - ``n_states`` (6): the length of the chain.
-    - ``render_mode``: ``"rgb_array"`` (the chain of cells, the current one dark), ``"ansi"``
-      or None.
+    - ``render_mode``: ``"rgb_array"`` (the chain of cells, the current one dark, numbered,
+      the bank and the far end named, with a legend and the rules), ``"ansi"`` or None.
 
     ``env.unwrapped.transition_matrix`` (S, 2, S), ``cost_matrix`` (S, 2), ``optimal_bias``,
     ``optimal_policy``; ``expert_action()`` is the optimal policy's action (always right);
@@ -100,3 +100,14 @@ class RiverSwimEnv(TabularMDPEnv):
         start = np.zeros(n_states)
         start[:2] = 0.5
         super().__init__(P, cost, start, render_mode=render_mode)
+
+    def render_labels(self) -> dict[int, str]:
+        """The bank and the far end, named in the frame."""
+        return {0: "bank", self.n_states - 1: "far end"}
+
+    def render_notes(self) -> list[str]:
+        """The rules, under the frame's legend."""
+        return [
+            "left (with the current) always works: +0.0005 at the bank",
+            "right: 30% on (60% stay, 10% back): +1 at the far end",
+        ]

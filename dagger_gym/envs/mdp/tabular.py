@@ -19,7 +19,7 @@ import numpy as np
 
 from dagger_gym.control.mdp import policy_average_cost, relative_value_iteration
 from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_generator_state
-from dagger_gym.envs.mdp.render import CELL_PIXELS, draw_cells
+from dagger_gym.envs.mdp.render import CELL_PIXELS, CURRENT, TERMINAL, draw_cells
 
 __all__ = ["TabularMDPEnv"]
 
@@ -31,7 +31,10 @@ class TabularMDPEnv(gym.Env[np.int64, int]):
     array methods the trainers' code uses on every observation.
 
     Each step returns ``reward = -cost`` of the sampled transition and ``info["cost"]``;
-    ``expert_action()`` is the average-cost optimal policy's action in the current state.
+    ``expert_action()`` is the average-cost optimal policy's action in the current state. A step
+    that enters a terminal state ends the episode (``terminated``); as in every dagger-gym task,
+    the next ``step`` raises a ``RuntimeError`` until ``reset`` (the terminal state's row of the
+    tables, the reset distribution, is what a reset draws from, not a step).
 
     Args:
         transition_matrix: ``P[s, a, s']``, (S, A, S), rows summing to 1.
@@ -40,8 +43,10 @@ class TabularMDPEnv(gym.Env[np.int64, int]):
         terminal_states: States whose entry ends the episode (``terminated``).
         layout: (rows, columns) of the cells drawn by ``render``, state ``r * columns + c`` at
             (r, c); default one row.
-        render_mode: ``"rgb_array"`` (the cells, the current one dark, terminal ones green),
-            ``"ansi"`` (the state as text) or None.
+        render_mode: ``"rgb_array"`` (the cells, the current one dark, terminal ones green,
+            each numbered, with a legend; subclasses name cells and add their rules through
+            :meth:`render_labels` and :meth:`render_notes`), ``"ansi"`` (the state as text) or
+            None.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array", "ansi"], "render_fps": 4}
@@ -77,6 +82,7 @@ class TabularMDPEnv(gym.Env[np.int64, int]):
         # Cumulative rows make a step one uniform draw and a search, not a Generator.choice.
         self._cumulative = np.cumsum(self.transition_matrix, axis=2)
         self._state: int | None = None
+        self._ended = False
         self.layout = layout if layout is not None else (1, n_states)
 
     @property
@@ -158,15 +164,22 @@ class TabularMDPEnv(gym.Env[np.int64, int]):
         else:
             state = int(self.np_random.choice(self.n_states, p=self.initial_distribution))
         self._state = state
+        self._ended = False
         return np.int64(state), {}
 
     def step(self, action: int) -> tuple[np.int64, float, bool, bool, dict[str, Any]]:
         """Sample the next state from ``transition_matrix[state, action]``.
 
         Raises:
+            RuntimeError: Before the first reset, or after the episode terminated.
             ValueError: For an action outside the action space.
         """
         state = self.state
+        if self._ended:
+            raise RuntimeError(
+                "step() needs an episode in progress: the episode terminated (a terminal state "
+                "was entered); call reset() first, and again after each episode's end."
+            )
         if not self.action_space.contains(action):
             raise ValueError(f"action must be an int in [0, {self.n_actions}); got {action!r}.")
         row = self._cumulative[state, int(action)]
@@ -176,6 +189,7 @@ class TabularMDPEnv(gym.Env[np.int64, int]):
         cost = float(self.transition_cost[state, int(action), next_state])
         self._state = next_state
         terminated = bool(self.terminal[next_state])
+        self._ended = terminated
         return np.int64(next_state), -cost, terminated, False, {"cost": cost}
 
     def expert_action(self) -> int:
@@ -188,11 +202,31 @@ class TabularMDPEnv(gym.Env[np.int64, int]):
             return f"state {self._state}\n"
         if self.render_mode != "rgb_array":
             return None
-        return draw_cells(self.layout, self.terminal, self._state, self.cell_pixels)
+        legend = [(CURRENT, "current state")]
+        if self.terminal.any():
+            legend.append((TERMINAL, "terminal"))
+        return draw_cells(
+            self.layout, self.terminal, self._state, self.cell_pixels,
+            self.render_labels(), legend, self.render_notes(),
+        )  # fmt: skip
+
+    def render_labels(self) -> dict[int, str]:
+        """Words written in some cells of the ``rgb_array`` frame (state: word); none here."""
+        return {}
+
+    def render_notes(self) -> list[str]:
+        """Lines under the ``rgb_array`` frame's legend (the MDP's rules); none here."""
+        return []
 
     def get_state(self) -> dict[str, Any]:
         """A snapshot of the state and the random generator, for :meth:`set_state`."""
-        return copy.deepcopy({"state": self._state, GENERATOR_KEY: generator_state(self.np_random)})
+        return copy.deepcopy(
+            {
+                "state": self._state,
+                "ended": self._ended,
+                GENERATOR_KEY: generator_state(self.np_random),
+            }
+        )
 
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore a snapshot from :meth:`get_state` (of this env or one built the same way).
@@ -200,10 +234,11 @@ class TabularMDPEnv(gym.Env[np.int64, int]):
         Raises:
             ValueError: If the snapshot does not fit this env.
         """
-        if not isinstance(state, dict) or set(state) != {"state", GENERATOR_KEY}:
+        if not isinstance(state, dict) or set(state) != {"state", "ended", GENERATOR_KEY}:
             raise ValueError("set_state() takes a dict returned by get_state() of this env.")
         value = state["state"]
         if value is not None and not 0 <= int(value) < self.n_states:
             raise ValueError(f"The snapshot's state {value} is not in [0, {self.n_states}).")
         restore_generator_state(self.np_random, state[GENERATOR_KEY])
         self._state = None if value is None else int(value)
+        self._ended = bool(state["ended"])

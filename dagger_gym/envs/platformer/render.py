@@ -1,7 +1,8 @@
 """Drawing of :class:`~dagger_gym.envs.platformer.PlatformerEnv` frames with numpy alone.
 
 One pixel is one distance unit, so a tile is 16 x 16 pixels; the view is 24 tiles wide, the
-player a third of the way across, and a bar along the top shows the progress to the goal.
+player a third of the way across, and a bar along the top, labelled with its percentage, shows
+the progress to the goal's flag (words by Pillow, :mod:`dagger_gym.envs.text`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from dagger_gym.envs.platformer.stage import (
     TILE_UNITS,
     Stage,
 )
+from dagger_gym.envs.text import draw_text
 
 __all__ = ["VIEW_HEIGHT", "VIEW_WIDTH", "draw_view"]
 
@@ -42,6 +44,8 @@ PLAYER_DEAD = np.array([90, 90, 90], dtype=np.uint8)
 POLE = np.array([240, 240, 240], dtype=np.uint8)
 FLAG = np.array([30, 200, 30], dtype=np.uint8)
 BAR = np.array([250, 250, 80], dtype=np.uint8)
+BAR_EDGE = np.array([30, 40, 90], dtype=np.uint8)
+LABEL = (20, 30, 70)
 
 
 def _box(frame: np.ndarray, left: int, bottom: int, width: int, height: int, colour: np.ndarray):
@@ -97,6 +101,15 @@ def draw_view(stage: Stage, state: State | None) -> np.ndarray:
     colour = PLAYER_DEAD if flags & DEAD else PLAYER
     _box(frame, px - camera, py, PLAYER_W // SUBUNITS, PLAYER_H // SUBUNITS, colour)
     _box(frame, px - camera + 7, py + 10, 3, 3, POLE)
-    progress = min(max(px, 0) * VIEW_WIDTH // max(stage.goal_x // SUBUNITS, 1), VIEW_WIDTH)
-    frame[2:5, :progress] = BAR
+    _progress_bar(frame, max(px, 0) / max(stage.goal_x // SUBUNITS, 1))
     return frame
+
+
+def _progress_bar(frame: np.ndarray, fraction: float) -> None:
+    """The progress to the flag along the top: ``to the flag 37%``, then the bar."""
+    fraction = min(max(fraction, 0.0), 1.0)
+    left = 6 + draw_text(frame, f"to the flag {100 * fraction:.0f}%", 2, 6, LABEL, 12) + 8
+    right = VIEW_WIDTH - 6
+    frame[5:15, left:right] = BAR_EDGE
+    frame[6:14, left + 1 : right - 1] = SKY
+    frame[6:14, left + 1 : left + 1 + round((right - left - 2) * fraction)] = BAR

@@ -233,4 +233,15 @@ class QuadrotorHoverEnv(QuadrotorBase):
         self.errors = list(state["errors"])
 
     def _draw(self) -> np.ndarray:
-        return draw_hover(self.sim, self.waypoints, self.reached)
+        distance = float(np.linalg.norm(self.target - self.sim.position))
+        if self.task == "hover":
+            status = [
+                f"step {self.steps} / {self.max_steps}",
+                f"off the hover point {distance:.2f} m",
+            ]
+        else:
+            status = [
+                f"step {self.steps} / {self.max_steps}",
+                f"reached {self.reached} / {len(self.waypoints)}, next {distance:.2f} m away",
+            ]
+        return draw_hover(self.sim, self.waypoints, self.reached, status, self.task == "hover")

@@ -2,17 +2,20 @@
 
 MuJoCo's offscreen renderer needs an OpenGL context (EGL or OSMesa); where neither works, as on
 headless machines without GPU drivers, ``mujoco.Renderer`` fails, so the frames are drawn with
-numpy from the simulator's state instead: the same picture on every machine, and no GL needed.
+numpy from the simulator's state instead: the same picture on every machine, and no GL needed
+(the words are written with Pillow, :mod:`dagger_gym.envs.text`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dagger_gym.envs.quadrotor.control import euler_angles
 from dagger_gym.envs.quadrotor.model import BODY_RADIUS
+from dagger_gym.envs.text import draw_legend, draw_text
 
 if TYPE_CHECKING:  # the simulation needs MuJoCo; drawing only reads its state
     from dagger_gym.envs.quadrotor.sim import QuadrotorSim
@@ -20,6 +23,13 @@ if TYPE_CHECKING:  # the simulation needs MuJoCo; drawing only reads its state
 __all__ = ["Canvas", "draw_forest", "draw_hover"]
 
 BACKGROUND = (235, 240, 230)
+GRID = (218, 224, 212)
+BORDER = (150, 150, 150)
+TEXT = (40, 40, 40)
+DRONE = (40, 60, 200)
+TARGET = (210, 40, 40)
+REACHED = (60, 170, 60)
+GROUND = (90, 90, 90)
 
 
 class Canvas:
@@ -59,6 +69,27 @@ class Canvas:
         inside = (rows - row) ** 2 + (columns - column) ** 2 <= r * r
         self.image[top:bottom, left:right][inside] = colour
 
+    def ring(self, x: float, y: float, radius: float, colour: tuple[int, int, int]) -> None:
+        """A circle 2 pixels wide of ``radius`` metres."""
+        column, row = self.to_pixels(x, y)
+        angles = np.linspace(0.0, 2.0 * np.pi, 90)
+        for width in (0.0, 1.0):
+            r = radius * self.scale - width
+            rows = np.round(row + r * np.sin(angles)).astype(int)
+            columns = np.round(column + r * np.cos(angles)).astype(int)
+            keep = (rows >= 0) & (rows < self.image.shape[0])
+            keep &= (columns >= 0) & (columns < self.image.shape[1])
+            self.image[rows[keep], columns[keep]] = colour
+
+    def grid(self, spacing: float = 1.0) -> None:
+        """Lines every ``spacing`` metres along x and y."""
+        height, width = self.image.shape[:2]
+        x1, y0 = self.x0 + width / self.scale, self.y1 - height / self.scale
+        for x in np.arange(np.ceil(self.x0 / spacing), np.floor(x1 / spacing) + 1) * spacing:
+            self.line((x, y0), (x, self.y1), GRID)
+        for y in np.arange(np.ceil(y0 / spacing), np.floor(self.y1 / spacing) + 1) * spacing:
+            self.line((self.x0, y), (x1, y), GRID)
+
     def line(
         self, start: tuple[float, float], end: tuple[float, float], colour: tuple[int, int, int]
     ) -> None:
@@ -82,33 +113,77 @@ class Canvas:
         self.line((x, y), tip, (250, 250, 250))
 
 
-def draw_hover(sim: QuadrotorSim, waypoints: np.ndarray, reached: int) -> np.ndarray:
-    """The hover and waypoints frame: from above (left) and from the side (right).
+def draw_hover(
+    sim: QuadrotorSim,
+    waypoints: np.ndarray,
+    reached: int,
+    status: Sequence[str] = (),
+    hover: bool = True,
+) -> np.ndarray:
+    """The hover and waypoints frame: from above (left), from the side and the legend (right).
+
+    Each view is titled and gridded every metre; under the side view, the legend and the
+    ``status`` lines (the step, the distance to the target...).
 
     Args:
         sim: The simulation, read only.
         waypoints: The targets, shape (n, 3); the first ``reached`` are drawn green, the
-            others red.
+            others red, the current one ringed; numbered in the course's order.
         reached: How many waypoints were reached.
+        status: Lines written under the legend.
+        hover: The hover task (one target) rather than the waypoints (for the legend's words).
+
+    Returns:
+        A (300, 600, 3) uint8 image.
     """
     position = sim.position
     yaw = euler_angles(sim.data.qpos[3:7])[2]
     top = Canvas((-3.0, 3.0), (-3.0, 3.0), 50.0)  # x right, y up
     side = Canvas((-3.0, 3.0), (0.0, 3.5), 50.0)  # x right, z up
+    top.grid()
+    side.grid()
     for index, point in enumerate(waypoints):
-        colour = (60, 170, 60) if index < reached else (210, 40, 40)
-        top.disc(point[0], point[1], 0.06, colour)
-        side.disc(point[0], point[2], 0.06, colour)
+        colour = REACHED if index < reached else TARGET
+        for canvas, (u, v) in ((top, point[:2]), (side, point[::2])):
+            canvas.disc(u, v, 0.06, colour)
+            if not hover:  # the course's order
+                column, row = canvas.to_pixels(u, v)
+                draw_text(canvas.image, str(index + 1), round(row) - 19, round(column) + 9,
+                          colour, 11)  # fmt: skip
+    if reached < len(waypoints):
+        current = waypoints[reached]
+        top.ring(current[0], current[1], 0.18, TARGET)
+        side.ring(current[0], current[2], 0.18, TARGET)
     top.drone(float(position[0]), float(position[1]), yaw, BODY_RADIUS)
-    side.line((-3.0, 0.02), (3.0, 0.02), (90, 90, 90))
+    side.line((-3.0, 0.02), (3.0, 0.02), GROUND)
     tilt = sim.rotation()[:, 0]
     x, z = float(position[0]), float(position[2])
     reach = 1.6 * BODY_RADIUS
     arm = (reach * tilt[0], reach * tilt[2])
-    side.line((x - arm[0], z - arm[1]), (x + arm[0], z + arm[1]), (40, 60, 200))
-    side.disc(x, z, 0.05, (40, 60, 200))
-    gap = np.full((top.image.shape[0] - side.image.shape[0], side.image.shape[1], 3), 255, np.uint8)
-    return np.concatenate((top.image, np.concatenate((side.image, gap), axis=0)), axis=1)
+    side.line((x - arm[0], z - arm[1]), (x + arm[0], z + arm[1]), DRONE)
+    side.disc(x, z, 0.06, DRONE)
+    draw_text(top.image, "From above: x right, y up", 4, 6, TEXT, 12)
+    draw_text(side.image, "From the side: x right, height up", 4, 6, TEXT, 12)
+    draw_text(side.image, "ground", side.image.shape[0] - 17, side.image.shape[1] - 6, GROUND, 11,
+              "right")  # fmt: skip
+    legend = _legend_panel(top.image.shape[0] - side.image.shape[0], side.image.shape[1])
+    items = [(DRONE, "drone (line: heading)"), (TARGET, "hover point" if hover else "waypoint")]
+    if not hover:
+        items.append((REACHED, "reached"))
+    row = draw_legend(legend, items, 8, 8, TEXT, 12)
+    for line in ("ring: current target; grid 1 m", *status):
+        draw_text(legend, line, row + 2, 8, TEXT, 12)
+        row += 17
+    right = np.concatenate((side.image, legend), axis=0)
+    right[:, 0] = BORDER
+    right[side.image.shape[0]] = BORDER
+    return np.concatenate((top.image, right), axis=1)
+
+
+def _legend_panel(height: int, width: int) -> np.ndarray:
+    panel = np.empty((height, width, 3), dtype=np.uint8)
+    panel[:] = (247, 247, 244)
+    return panel
 
 
 def draw_forest(

@@ -12,6 +12,14 @@ from typing import Any
 
 import numpy as np
 
+from dagger_gym.envs.mujoco_gl import choose_mujoco_gl
+from dagger_gym.envs.quadrotor.control import RateController, rotation_matrix
+from dagger_gym.envs.quadrotor.model import SUBSTEPS, build_mjcf
+
+# The frames are numpy drawings; the choice is for MuJoCo renderers later in this process (a
+# Fetch env's), which can no longer pick a backend once MuJoCo is imported.
+choose_mujoco_gl()
+
 try:
     import mujoco
 except ImportError as error:  # the optional extra is not installed
@@ -19,9 +27,6 @@ except ImportError as error:  # the optional extra is not installed
         f"The DaggerGym/Quadrotor* tasks run on MuJoCo, which is not installed ({error}); "
         'install it with: pip install "dagger-gym[mujoco]"'
     ) from error
-
-from dagger_gym.envs.quadrotor.control import RateController, rotation_matrix
-from dagger_gym.envs.quadrotor.model import SUBSTEPS, build_mjcf
 
 __all__ = ["QuadrotorSim"]
 

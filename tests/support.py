@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -9,6 +10,17 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
+
+def real_ocr_data() -> Path:
+    """The real OCR file: ``DAGGER_GYM_OCR_DATA`` where it is set, else ``../shared/data``'s."""
+    from dagger_gym.envs.handwriting.corpus.ocr import ENV_VAR
+
+    given = os.environ.get(ENV_VAR)
+    if given:
+        path = Path(given).expanduser()
+        return path / "ocr_letters.npz" if path.is_dir() else path
+    return Path(__file__).resolve().parents[1].parent / "shared/data/ocr_letters.npz"
 
 
 def task_ids() -> list[str]:

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from support import real_ocr_data
 
 import dagger_gym.envs  # noqa: F401  (registers DaggerGym/Handwriting-v0)
 from dagger_gym.envs.handwriting import START, HandwritingEnv
@@ -22,7 +23,7 @@ from dagger_gym.envs.handwriting.corpus import (
     synthetic_ocr,
 )
 
-REAL_DATA = Path(__file__).resolve().parents[1].parent / "shared/data/ocr_letters.npz"
+REAL_DATA = real_ocr_data()
 ENV_ID = "DaggerGym/Handwriting-v0"
 
 
@@ -283,3 +284,11 @@ def test_sequential_clone_keeps_cursor(data: OCRData) -> None:
     env.set_state(state)
     assert [env.reset()[1]["word_index"] for _ in range(3)] == following
     assert env.reset(seed=0)[1]["word_index"] == first  # reseeding restarts the pass
+
+
+def test_a_missing_file_named_by_the_variable_says_it_came_from_the_variable(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    monkeypatch.setenv(ENV_VAR, str(tmp_path / "absent.npz"))
+    with pytest.raises(FileNotFoundError, match=f"from the environment variable {ENV_VAR}"):
+        gym.make("DaggerGym/Handwriting-v0")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import run_cli
+from support import real_ocr_data, run_cli
 
 from dagger_gym.envs.handwriting import HandwritingEnv
 from dagger_gym.envs.handwriting.corpus import (
@@ -22,7 +22,7 @@ from dagger_gym.envs.handwriting.corpus import (
     synthetic_ocr,
 )
 
-REAL_DATA = Path(__file__).resolve().parents[1].parent / "shared/data/ocr_letters.npz"
+REAL_DATA = real_ocr_data()
 
 
 def letter_data_lines(

@@ -17,7 +17,6 @@ from dagger_gym.envs.handwriting.corpus.ocr import (
     N_FOLDS,
     N_LETTERS,
     OCRData,
-    default_ocr_path,
     load_ocr,
     resolve_ocr_path,
     synthetic_ocr,
@@ -67,7 +66,7 @@ def _resolve_data(
         return data
     if synthetic:
         return _synthetic_default()
-    path = resolve_ocr_path(data_path if data_path is not None else default_ocr_path())
+    path = resolve_ocr_path(data_path)  # None: the variable's path, named as its source
     stat = path.stat()
     return _load_cached(str(path.resolve()), stat.st_mtime_ns, stat.st_size)
 

@@ -33,19 +33,19 @@ import gymnasium as gym
 import numpy as np
 
 os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # Ray on 127.0.0.1 only
-import ray
 import torch
-from ray.cluster_utils import Cluster
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import SubprocVecEnv
 
 import dagger_gym  # noqa: F401  (registers the tasks)
 from dagger_gym.experts import CostlyExpert, expert_for
+from dagger_gym.runs import MissingExtraError, require_extra
 from dagger_gym.trainers import DAgger
 from dagger_gym.trainers.collectors.ray import Shard, merge_shards
 
 N_ENVS = 4
+NEEDS = 'Ray is the [ray] extra: pip install "dagger-gym[ray]".'
 
 
 def cartpole_rate(steps: int = 20_000) -> float:
@@ -92,6 +92,9 @@ def subproc_env(env_id: str, expert: Any) -> Any:
 
 def ray_layouts(cases: dict[str, tuple[str, Any, int]], rounds: int) -> dict[str, dict[str, float]]:
     """Rates of every case on Ray: one machine (1x4, 2x2), then a simulated 2-node cluster."""
+    import ray
+    from ray.cluster_utils import Cluster
+
     rates: dict[str, dict[str, float]] = {name: {} for name in cases}
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     for name, (env_id, expert, steps) in cases.items():
@@ -178,6 +181,9 @@ def driver_cost(workers: int, steps: int, cluster: bool = False) -> tuple[float,
 
 def driver_costs() -> dict[tuple[int, int], tuple[float, float]]:
     """(workers, labels per round) -> (driver CPU, wall time) per round, on a 2-node cluster."""
+    import ray
+    from ray.cluster_utils import Cluster
+
     costs = {}
     cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 0})
     for _ in range(2):
@@ -242,10 +248,18 @@ def table(rows: list[list[str]], header: list[str]) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0],
+        epilog=NEEDS,
+        formatter_class=argparse.RawDescriptionHelpFormatter,  # the pip line unbroken
+    )
     parser.add_argument("--rounds", type=int, default=4)
     parser.add_argument("--quick", action="store_true", help="smaller rounds (a smoke test)")
     args = parser.parse_args()
+    try:
+        require_extra("ray", "this benchmark")
+    except MissingExtraError as error:
+        parser.exit(2, f"{parser.prog}: error: {error}\n")
     torch.set_num_threads(1)
     scale = 4 if args.quick else 1
     cheap = expert_for("CartPole-v1")

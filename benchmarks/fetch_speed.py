@@ -23,7 +23,6 @@ import math
 import time
 
 import gymnasium as gym
-import gymnasium_robotics
 import numpy as np
 from timing import (  # benchmarks/ is on the path
     best_rate,
@@ -32,11 +31,11 @@ from timing import (  # benchmarks/ is on the path
 )
 
 from dagger_gym.envs.fetch import registration
+from dagger_gym.runs import MissingExtraError, require_extra
 from dagger_gym.wrappers import QueryExpert
 
-gym.register_envs(gymnasium_robotics)
-registration.register()
 TASKS = ("Reach", "Push", "PickAndPlace")
+NEEDS = 'MuJoCo and gymnasium-robotics are the [mujoco] extra: pip install "dagger-gym[mujoco]".'
 
 
 def clone_microseconds(env_id: str, repeats: int = 2000) -> float:
@@ -85,12 +84,24 @@ def save_frame(path: str) -> None:
 
 def main() -> None:
     """Print the tables."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0],
+        epilog=NEEDS,
+        formatter_class=argparse.RawDescriptionHelpFormatter,  # the pip line unbroken
+    )
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--frame", default=None, help="save a PNG of PickAndPlace here")
     args = parser.parse_args()
+    try:
+        require_extra("mujoco", "this benchmark")
+    except MissingExtraError as error:
+        parser.exit(2, f"{parser.prog}: error: {error}\n")
+    import gymnasium_robotics
+
+    gym.register_envs(gymnasium_robotics)
+    registration.register()
     actions = list(np.random.default_rng(0).uniform(-1, 1, (1000, 4)).astype(np.float32))
     cartpole = best_rate(
         with_actions(gym.make("CartPole-v1").unwrapped, [0, 1], args.steps * 20), args.repeats

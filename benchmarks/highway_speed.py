@@ -22,13 +22,14 @@ import warnings
 from typing import Any
 
 import gymnasium as gym
-import highway_env  # noqa: F401  (registers highway-fast-v0)
 import numpy as np
 
 from dagger_gym.envs.highway import registration
+from dagger_gym.runs import MissingExtraError, require_extra
 from dagger_gym.wrappers import QueryExpert
 
 ENV_ID = "DaggerGym/Highway-v0"
+NEEDS = 'highway-env is the [highway] extra: pip install "dagger-gym[highway]".'
 
 
 def steps_per_second(env: gym.Env[Any, Any], steps: int, repeats: int) -> float:
@@ -78,11 +79,19 @@ def wilson(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0],
+        epilog=NEEDS,
+        formatter_class=argparse.RawDescriptionHelpFormatter,  # the pip line unbroken
+    )
     parser.add_argument("--steps", type=int, default=300)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--episodes", type=int, default=100)
     args = parser.parse_args()
+    try:
+        require_extra("highway", "this benchmark")  # its import registers highway-fast-v0
+    except MissingExtraError as error:
+        parser.exit(2, f"{parser.prog}: error: {error}\n")
     registration.register()
     warnings.filterwarnings("ignore", module="gymnasium")  # highway-env's checker warnings
 

@@ -138,18 +138,18 @@ def run_play(args: argparse.Namespace, overrides: dict[str, Any]) -> Path:
     model.set_logger(configure(str(run_dir), ["stdout", "csv", "tensorboard"]))
     try:
         model.learn(n_timesteps, callback=_human_callback(human, args.algo))
+        model.save(run_dir / "model.zip")  # the session's labels first, then the screenshot
+        model.save_dataset(run_dir / "dataset.npz")
         if args.screenshot:
             human.screenshot(args.screenshot)
     finally:
         human.close()
-    model.save(run_dir / "model.zip")
-    model.save_dataset(run_dir / "dataset.npz")
     rounds = len(model.round_history)
     if rounds:
-        from dagger_gym.plotting import plot_runs
+        from dagger_gym.plotting import plot_learning_curve
 
-        curve = run_dir / "learning_curve.png"
-        plot_runs([run_dir], curve, "eval/mean_reward", names=[args.algo], title=args.env)
+        if plot_learning_curve(run_dir, model.learning_curve_metric, args.algo, args.env) is None:
+            print(f"No learning curve: the run logged no {model.learning_curve_metric}.")
     stopped = " (stopped by the human)" if human.stop_requested else ""
     print(
         f"Run written to {run_dir}: {rounds} round(s){stopped}, {human.labels_given} human "

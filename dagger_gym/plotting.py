@@ -2,7 +2,9 @@
 
 Figures 7, 8 and 12 of the reference plot each method's performance against the amount of
 expert data; :func:`plot_runs` draws one line per run folder (or per algorithm when several
-seeds of one algorithm are given) from their ``progress.csv``.
+seeds of one algorithm are given) from their ``progress.csv``. The output's extension chooses the
+format (any matplotlib writes: ``.png``, ``.pdf``, ``.svg``, ...); a folder gets
+``learning_curves.png`` inside it (:func:`plot_output`).
 """
 
 from __future__ import annotations
@@ -11,12 +13,62 @@ import csv
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["plot_runs", "read_progress"]
+__all__ = [
+    "DEFAULT_NAME",
+    "plot_learning_curve",
+    "plot_output",
+    "plot_runs",
+    "progress_columns",
+    "read_progress",
+]
+
+DEFAULT_NAME = "learning_curves.png"
+"""The file written into a folder given as the output."""
 
 LABELS_KEY = "dagger/expert_labels"
 DATA_KEYS = (LABELS_KEY, "sysid/transitions", "time/total_timesteps")
 """The x columns, the first present is used: expert labels, or a system-identification run's
 transitions collected (reference Figure 19)."""
+
+
+def progress_columns(run_dir: str | Path) -> list[str]:
+    """The columns of a run's ``progress.csv`` (empty if it has none or no header yet)."""
+    path = _progress_path(run_dir)
+    if not path.exists():
+        return []
+    with open(path, newline="", encoding="utf-8") as handle:
+        return next(csv.reader(handle), [])
+
+
+def _progress_path(run_dir: str | Path) -> Path:
+    path = Path(run_dir)
+    return path / "progress.csv" if path.is_dir() else path
+
+
+def plot_output(output: str | Path) -> Path:
+    """The file :func:`plot_runs` writes for ``output``, checked before anything is drawn.
+
+    A folder (one that exists, or a path ending in a separator) gets :data:`DEFAULT_NAME`
+    inside it; a name without an extension gets ``.png`` (as matplotlib would add it).
+
+    Raises:
+        ValueError: For an extension matplotlib has no writer for, naming those it has.
+    """
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    text = str(output)
+    path = Path(output)
+    if path.is_dir() or text.endswith(("/", "\\")):
+        return path / DEFAULT_NAME
+    if not path.suffix:
+        return path.with_name(f"{path.name}.png")
+    formats = sorted(FigureCanvasBase.get_supported_filetypes())
+    if path.suffix[1:].lower() not in formats:
+        raise ValueError(
+            f"cannot write a figure as {path}: matplotlib does not know the extension "
+            f"{path.suffix!r}; use one of {', '.join('.' + name for name in formats)}."
+        )
+    return path
 
 
 def read_progress(
@@ -35,18 +87,17 @@ def read_progress(
         FileNotFoundError: If there is no ``progress.csv``.
         KeyError: If the metric is not a column, naming the columns there are.
     """
-    path = Path(run_dir)
-    if path.is_dir():
-        path = path / "progress.csv"
+    path = _progress_path(run_dir)
     if not path.exists():
         raise FileNotFoundError(f"No progress.csv at {path}: is this a dagger-gym run folder?")
     with open(path, newline="", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
     x_key = next((key for key in DATA_KEYS if rows and key in rows[0]), None)
-    if rows and (metric not in rows[0] or x_key is None):
+    if rows and metric not in rows[0]:
+        raise KeyError(f"{path} has no column {metric!r}; its columns: {sorted(rows[0])}.")
+    if rows and x_key is None:
         raise KeyError(
-            f"{path} has no column {metric!r} or none of {list(DATA_KEYS)}; columns: "
-            f"{sorted(rows[0])}."
+            f"{path} has none of the x columns {list(DATA_KEYS)}; its columns: {sorted(rows[0])}."
         )
     labels, values = [], []
     for row in rows:
@@ -63,11 +114,12 @@ def plot_runs(
     names: Sequence[str] | None = None,
     title: str | None = None,
 ) -> Path:
-    """Draw one learning curve per run (expert labels on x, ``metric`` on y) into a PNG.
+    """Draw one learning curve per run (expert labels on x, ``metric`` on y) into a figure file.
 
     Args:
         run_dirs: Run folders.
-        output: The PNG to write.
+        output: The file to write (its extension chooses the format), or a folder to write
+            :data:`DEFAULT_NAME` into (:func:`plot_output`).
         metric: The y column (``eval/mean_reward``, ``eval/char_accuracy``, ...).
         names: Legend entries (default: each folder's name).
         title: Figure title.
@@ -76,31 +128,60 @@ def plot_runs(
         The path written.
 
     Raises:
-        ValueError: If ``names`` does not hold one name per run.
+        ValueError: If ``names`` does not hold one name per run, or for an output extension
+            matplotlib cannot write.
         FileNotFoundError: If a run has no ``progress.csv``.
         KeyError: If a run's ``progress.csv`` lacks ``metric``.
     """
     if names is not None and len(names) != len(run_dirs):
         raise ValueError(f"{len(names)} name(s) for {len(run_dirs)} run(s); give one per run.")
+    path = plot_output(output)
+    curves = [read_progress(run_dir, metric) for run_dir in run_dirs]  # all read, then drawn
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     figure, axes = plt.subplots(figsize=(6, 4))
-    for index, run_dir in enumerate(run_dirs):
-        labels, values = read_progress(run_dir, metric)
-        name = names[index] if names is not None else Path(run_dir).name
-        axes.plot(labels, values, marker="o", markersize=3, label=name)
-    axes.set_xlabel("expert labels (or transitions) collected")
-    axes.set_ylabel(metric)
-    if title:
-        axes.set_title(title)
-    axes.grid(alpha=0.3)
-    axes.legend()
-    figure.tight_layout()
-    output = Path(output)
-    output.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(output, dpi=100)
-    plt.close(figure)
-    return output
+    try:
+        for index, (labels, values) in enumerate(curves):
+            name = names[index] if names is not None else Path(run_dirs[index]).name
+            axes.plot(labels, values, marker="o", markersize=3, label=name)
+        axes.set_xlabel("expert labels (or transitions) collected")
+        axes.set_ylabel(metric)
+        if title:
+            axes.set_title(title)
+        axes.grid(alpha=0.3)
+        axes.legend()
+        figure.tight_layout()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        figure.savefig(path, dpi=100)
+    finally:
+        plt.close(figure)
+    return path
+
+
+def plot_learning_curve(
+    run_dir: str | Path, metric: str, name: str, title: str | None = None
+) -> Path | None:
+    """Draw a run folder's ``learning_curve.png``, if the run logged ``metric``.
+
+    A run trained with ``n_eval_episodes=0`` logs no ``eval/*`` column: that is a run without
+    evaluation, not a failure, so there is no curve to draw and None is returned.
+
+    Args:
+        run_dir: The run folder (its ``progress.csv``).
+        metric: The y column (the trainer's ``learning_curve_metric``); ``eval/char_accuracy``
+            is drawn instead where the run logged it (the handwriting task's measure).
+        name: The legend entry (the algorithm).
+        title: The figure's title (the task).
+
+    Returns:
+        The file written, or None if the run did not log ``metric``.
+    """
+    columns = progress_columns(run_dir)
+    if "eval/char_accuracy" in columns:
+        metric = "eval/char_accuracy"
+    if metric not in columns:
+        return None
+    return plot_runs([run_dir], Path(run_dir) / "learning_curve.png", metric, [name], title)

@@ -4,16 +4,22 @@
 ``ExperimentManager`` serves its ``train.py``). A run folder ``<log_folder>/<algo>/<env>_<n>/``
 holds ``config.yml`` (the resolved hyperparameters, plus ``seed``, ``algo``, ``env`` and
 ``variant``), ``command.txt`` and ``versions.yml``, then whatever the trainer writes there
-(``model.zip``, ``dataset.npz``, logs).
+(``model.zip``, ``dataset.npz``, logs). A command that fails before its first round is saved
+leaves no folder behind (:func:`removed_on_failure`), so that the next run gets the same
+``_<n>``. The optional extras (``pip install "dagger-gym[human]"``, ...) are named by
+:func:`require_extra`, which the CLI and the benchmarks call before they need one.
 """
 
 from __future__ import annotations
 
+import contextlib
+import importlib
 import os
 import platform
 import re
 import shlex
-from collections.abc import Sequence
+import shutil
+from collections.abc import Iterator, Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -21,13 +27,19 @@ from typing import Any
 import yaml
 
 from dagger_gym.naming import did_you_mean
+from dagger_gym.zoo import yaml_problem
 
 __all__ = [
+    "EXTRAS",
+    "MissingExtraError",
     "RunError",
     "check_env_id",
+    "check_log_folder",
     "make_run",
     "next_run_dir",
     "read_run_config",
+    "removed_on_failure",
+    "require_extra",
     "trainer_class",
     "versions",
     "write_run_files",
@@ -35,9 +47,46 @@ __all__ = [
 
 _VERSIONED_PACKAGES = ("dagger-gym", "gymnasium", "stable-baselines3", "torch", "numpy")
 
+EXTRAS: dict[str, tuple[str, ...]] = {
+    "human": ("pygame",),
+    "minari": ("minari",),
+    "highway": ("highway_env",),
+    "mujoco": ("mujoco", "gymnasium_robotics"),
+    "ray": ("ray",),
+}
+"""The optional extras of ``pyproject.toml`` and the modules each one installs."""
+
+_SAVED_ROUND_FILES = ("model.zip", "dataset.npz")
+"""A run folder holding one of these has a completed round (it can be resumed): it is kept."""
+
 
 class RunError(ValueError):
     """An algorithm, task or hyperparameter that a run cannot be built from."""
+
+
+class MissingExtraError(RunError, ImportError):
+    """An optional extra (``pip install "dagger-gym[NAME]"``) that is not installed."""
+
+
+def require_extra(extra: str, needed_by: str) -> None:
+    """Import the modules of the optional ``extra``, or say in one line how to install it.
+
+    Args:
+        extra: A key of :data:`EXTRAS` (``"human"``, ``"ray"``, ...).
+        needed_by: What needs it, for the message (``"dagger-gym play"``).
+
+    Raises:
+        MissingExtraError: If one of its modules cannot be imported, naming the ``pip install``.
+    """
+    for module in EXTRAS[extra]:
+        try:
+            importlib.import_module(module)
+        except ImportError as error:
+            reason = " ".join(str(error).split()) or f"no module {module!r}"
+            install = f'pip install "dagger-gym[{extra}]"'
+            raise MissingExtraError(
+                f"{needed_by} needs the [{extra}] extra ({reason}): {install}"
+            ) from None
 
 
 def trainer_class(algo: str) -> type:
@@ -69,6 +118,25 @@ def check_env_id(env_id: str) -> None:
     except gym.error.Error as error:
         hint = did_you_mean(env_id, gym.registry, n=3)
         raise RunError(f"unknown env id {env_id!r}.{hint} ({error})") from None
+
+
+def check_log_folder(log_folder: str | os.PathLike[str]) -> Path:
+    """Check that run folders can be made under ``log_folder`` (it is a folder, or can be one).
+
+    Raises:
+        RunError: If ``log_folder``, or the nearest part of it that exists, is not a folder.
+    """
+    folder = Path(log_folder)
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if existing.exists() and not existing.is_dir():
+        problem = "is a file" if existing == folder else f"cannot be made: {existing} is a file"
+        raise RunError(
+            f"the log folder {folder} {problem}; pass a folder to hold the run folders (it is "
+            "made if missing)."
+        )
+    return folder
 
 
 def next_run_dir(
@@ -115,6 +183,35 @@ def write_run_files(
     return run_dir
 
 
+@contextlib.contextmanager
+def removed_on_failure(run_dir: str | os.PathLike[str]) -> Iterator[Path]:
+    """Remove ``run_dir``, and the folders made for it, if the block fails before a round is saved.
+
+    A run folder with no ``model.zip`` or ``dataset.npz`` cannot be resumed or evaluated; left
+    behind, it would only shift the next run to ``_<n+1>``. One with a saved round is kept (it
+    resumes with ``resume``). A folder that existed before the block is never removed.
+
+    Args:
+        run_dir: The run folder the block creates (with :func:`write_run_files`).
+
+    Yields:
+        The folder.
+    """
+    run_dir = Path(run_dir)
+    new = [run_dir, *(parent for parent in run_dir.parents if not parent.exists())]
+    new = [folder for folder in new if not folder.exists()]
+    try:
+        yield run_dir
+    except BaseException:
+        if new and new[0] == run_dir and run_dir.is_dir():
+            if not any((run_dir / name).exists() for name in _SAVED_ROUND_FILES):
+                shutil.rmtree(run_dir, ignore_errors=True)
+                for parent in new[1:]:
+                    with contextlib.suppress(OSError):  # not empty: something else is there
+                        parent.rmdir()
+        raise
+
+
 def read_run_config(run_dir: str | os.PathLike[str]) -> dict[str, Any]:
     """What a run folder records about its run: ``config.yml``, else ``command.txt``'s flags.
 
@@ -124,11 +221,17 @@ def read_run_config(run_dir: str | os.PathLike[str]) -> dict[str, Any]:
     Returns:
         The configuration (``algo``, ``env`` and the hyperparameters when ``config.yml`` exists;
         ``algo`` and ``env`` from ``command.txt`` otherwise); empty if neither file exists.
+
+    Raises:
+        RunError: If ``config.yml`` cannot be read or is not YAML, naming the line.
     """
     run_dir = Path(run_dir)
     config = run_dir / "config.yml"
     if config.is_file():
-        content = yaml.safe_load(config.read_text(encoding="utf-8")) or {}
+        try:
+            content = yaml.safe_load(config.read_text(encoding="utf-8")) or {}
+        except (OSError, UnicodeDecodeError, yaml.YAMLError) as error:
+            raise RunError(f"cannot read {config}: {yaml_problem(error)}") from None
         return dict(content) if isinstance(content, dict) else {}
     command = run_dir / "command.txt"
     if not command.is_file():
@@ -195,6 +298,7 @@ def make_run(
     if not isinstance(env_kwargs, dict):
         raise RunError(f"env_kwargs of {where} must be a mapping, got {env_kwargs!r}.")
     env_kwargs = {**env_kwargs, **(env_kwargs_update or {})}
+    _check_task_fits(trainer, algo, env_id, env_kwargs, conf_file)
     try:
         env, expert = _make_training_env(trainer, env_id, n_envs, env_kwargs, expert)
     except FileNotFoundError as error:  # the task's data (the OCR words) are not there
@@ -203,7 +307,7 @@ def make_run(
         message = f"env_kwargs={env_kwargs!r} of {where} do not fit {env_id}: {error}"
         raise RunError(message) from error
     try:
-        leading = (policy, env) if trainer.takes_policy else (env,)
+        leading = (policy, env) if getattr(trainer, "takes_policy", True) else (env,)
         model = trainer(
             *leading, expert=expert, seed=seed, verbose=verbose, **params, **trainer_kwargs
         )
@@ -213,6 +317,54 @@ def make_run(
         message = _constructor_message(error, {"policy": policy, **params}, trainer, where)
         raise RunError(message) from error
     return model, n_timesteps, resolved
+
+
+def _check_task_fits(
+    trainer: type, algo: str, env_id: str, env_kwargs: dict[str, Any], conf_file: str | None
+) -> None:
+    """Refuse a task the model-based trainers cannot learn, naming the tasks they can.
+
+    System identification needs a control task (known targets ``target(t)`` and a
+    ``horizon``); optimistic exploration a finite MDP (Discrete states and actions). Without
+    this check the trainer would first refuse the task's shipped expert, which says nothing
+    about the task.
+    """
+    import gymnasium as gym
+
+    from dagger_gym.trainers import OptimisticSysID, SysIDAlgorithm
+
+    if issubclass(trainer, OptimisticSysID):
+        needs = "a finite MDP (Discrete states and actions), which optimistic exploration learns"
+    elif issubclass(trainer, SysIDAlgorithm):
+        needs = "a control task with known targets (target(t), horizon) for system identification"
+    else:
+        return
+    try:
+        env = gym.make(env_id, **env_kwargs)
+    except Exception:  # the run's own env building reports it, with its fix
+        return
+    try:
+        task = env.unwrapped
+        if issubclass(trainer, OptimisticSysID):
+            spaces = (env.observation_space, env.action_space)
+            fits = all(isinstance(space, gym.spaces.Discrete) for space in spaces)
+        else:
+            fits = hasattr(task, "target") and hasattr(task, "horizon")
+    finally:
+        env.close()
+    if not fits:
+        raise RunError(f"{env_id} is not {needs}; {algo} runs on {_zoo_tasks(algo, conf_file)}.")
+
+
+def _zoo_tasks(algo: str, conf_file: str | None) -> str:
+    """The env ids the zoo file of ``algo`` (or ``conf_file``) has entries for, in words."""
+    from dagger_gym.zoo import read_zoo
+
+    ids = [str(key).split("@", 1)[0] for key in read_zoo(algo, conf_file) if key != "default"]
+    file = conf_file or f"zoo/{algo}.yml"
+    if not ids:
+        return f"the tasks its zoo file {file} lists (none yet)"
+    return f"{', '.join(dict.fromkeys(ids))} (the tasks of {file})"
 
 
 def _count(value: Any, key: str, where: str) -> int:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import csv
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -52,11 +54,10 @@ def test_train_writes_the_whole_run_folder_then_eval_and_plot_read_it(tmp_path):
     assert [int(float(r["dagger/round"])) for r in rows] == [1, 2, 3]
     assert (run / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
-    result = run_cli(
-        "eval", "--algo", "dagger", "--env", "CartPole-v1", "--model", str(run), "--n-episodes", "2"
-    )
+    # --algo and --env come from the run folder's config.yml, as the README's `eval` shows.
+    result = run_cli("eval", "--model", str(run), "--n-episodes", "2")
     assert result.returncode == 0, result.stderr
-    assert "mean return" in result.stdout
+    assert "dagger on CartPole-v1: mean return" in result.stdout
 
     second = run_cli(
         "train",
@@ -80,6 +81,18 @@ def test_train_writes_the_whole_run_folder_then_eval_and_plot_read_it(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     assert output.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_command_also_runs_as_python_m_dagger_gym_cli(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "dagger_gym.cli", "list"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("algorithms:")
 
 
 def test_list_names_algorithms_and_every_shipped_expert():

@@ -214,8 +214,10 @@ def play(tmp_path, monkeypatch, *args: str, hyperparams: tuple[str, ...] = ()):
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
     monkeypatch.setenv("SDL_AUDIODRIVER", "dummy")
     fast = ["--rate", "0", "--verbose", "0", "--log-folder", str(tmp_path)]
-    settings = ["--hyperparams", "n_eval_episodes=1", "learner_kwargs={gradient_steps: 5}"]
-    return run_cli("play", *args, *fast, *settings, *hyperparams)
+    given = {item.split("=", 1)[0] for item in hyperparams}
+    settings = [s for s in ("n_eval_episodes=1", "learner_kwargs={gradient_steps: 5}")
+                if s.split("=", 1)[0] not in given]  # fmt: skip
+    return run_cli("play", *args, *fast, "--hyperparams", *settings, *hyperparams)
 
 
 def test_play_dagger_on_cartpole_writes_the_run_folder(tmp_path, monkeypatch):
@@ -236,6 +238,22 @@ def test_play_dagger_on_cartpole_writes_the_run_folder(tmp_path, monkeypatch):
     assert set(data.actions.tolist()) == {0, 1}  # the script's left and right, as labels
     assert (tmp_path / "shot.png").read_bytes()[:4] == b"\x89PNG"
     assert ALGOS["dagger"].load(run / "model.zip").predict(np.zeros(4, np.float32))[0] in (0, 1)
+
+
+def test_play_without_evaluation_saves_the_session_and_says_why_there_is_no_curve(
+    tmp_path, monkeypatch
+):
+    script = tmp_path / "keys.txt"
+    script.write_text("20: right\n")
+    result = play(tmp_path, monkeypatch, "--env", "CartPole-v1", "--algo", "dagger",
+                  "--rounds", "1", "--steps-per-round", "20", "--keys-script", str(script),
+                  hyperparams=("n_eval_episodes=0",))  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr
+    assert "No learning curve: the run logged no eval/mean_reward" in result.stdout
+    run = tmp_path / "dagger" / "CartPole-v1_1"
+    assert len(AggregatedDataset.load(run / "dataset.npz")) == 20
+    assert not (run / "learning_curve.png").exists()
 
 
 def test_play_hg_dagger_aggregates_only_takeovers(tmp_path, monkeypatch):

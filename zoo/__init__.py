@@ -28,6 +28,7 @@ __all__ = [
     "load_hyperparams",
     "parse_overrides",
     "read_zoo",
+    "yaml_problem",
 ]
 
 RUN_KEYS = ("policy", "n_timesteps", "env_kwargs")
@@ -56,11 +57,44 @@ def read_zoo(algo: str, conf_file: str | Path | None = None) -> dict[str, Any]:
             raise ZooError(f"The config file {path} does not exist.")
         hint = did_you_mean(algo, available_algos())
         raise ZooError(f"No zoo file for the algorithm {algo!r}.{hint} Known: {available_algos()}.")
-    with open(path, encoding="utf-8") as handle:
-        content = yaml.safe_load(handle) or {}
+    try:
+        with open(path, encoding="utf-8") as handle:
+            content = yaml.safe_load(handle) or {}
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as error:
+        raise ZooError(f"cannot read the zoo file {path}: {yaml_problem(error)}") from None
     if not isinstance(content, dict):
         raise ZooError(f"{path} must map env ids (and 'default') to hyperparameters.")
     return content
+
+
+def yaml_problem(error: Exception) -> str:
+    r"""One line saying where and why a YAML file (or value) could not be read.
+
+    Args:
+        error: What reading raised: a ``yaml.YAMLError`` (with the line and column where
+            PyYAML has them), a ``UnicodeDecodeError`` or an ``OSError``.
+
+    Returns:
+        ``"line 3, column 5: found character '\t' that cannot start any token"``, and for a
+        tag that ``yaml.safe_load`` refuses to construct (``!!python/object``), that it runs no
+        code.
+    """
+    if isinstance(error, yaml.MarkedYAMLError):
+        mark = error.problem_mark or error.context_mark
+        problem = str(error.problem or error.context or "not valid YAML")
+        if error.context and error.problem:
+            start = error.context_mark
+            at = f" that starts at line {start.line + 1}" if start is not None else ""
+            problem += f" ({error.context}{at})"
+        if "constructor for the tag" in problem:
+            problem += " (dagger-gym reads YAML with yaml.safe_load, which builds no objects)"
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        return " ".join(f"{where}{problem}".split())
+    if isinstance(error, UnicodeDecodeError):
+        return f"it is not UTF-8 text ({error.reason} at byte {error.start})"
+    if isinstance(error, OSError):
+        return error.strerror or str(error)
+    return " ".join(str(error).split())
 
 
 def load_hyperparams(
@@ -268,12 +302,13 @@ def parse_overrides(pairs: list[str]) -> dict[str, Any]:
             given twice.
     """
     overrides: dict[str, Any] = {}
-    for pair in pairs:
+    for index, pair in enumerate(pairs):
         key, sep, value = pair.partition("=")
         key = key.strip()
         if not sep or not key:
             raise ZooError(
-                f"Hyperparameter overrides are key=value (e.g. rollout_steps=500), got {pair!r}."
+                f"Hyperparameter overrides are key=value, got {pair!r}: "
+                f"{_override_fix(key, value, pairs[index + 1 : index + 2])}."
             )
         if key in overrides:
             raise ZooError(f"The hyperparameter {key!r} is given twice ({pair!r}); give it once.")
@@ -286,3 +321,12 @@ def parse_overrides(pairs: list[str]) -> dict[str, Any]:
                 "learner_kwargs={gradient_steps: 20} or net_arch=[64, 64]."
             ) from None
     return overrides
+
+
+def _override_fix(key: str, value: str, following: list[str]) -> str:
+    """How to write an override that lacks its ``=`` or its key."""
+    if not key:
+        return f"name the key, e.g. steps_per_round={value.strip() or 500}"
+    if following and "=" not in following[0]:  # ``steps_per_round 500``: written with a space
+        return f"write {key}={following[0]} (no spaces around =)"
+    return f"give {key} a value, e.g. {key}=VALUE"

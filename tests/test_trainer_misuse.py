@@ -231,5 +231,5 @@ def test_rollouts_from_clones_that_do_not_replay_are_refused() -> None:
         n_eval_episodes=0,
     )
     with pytest.raises(ValueError, match="does not replay from a restored state.*module global"):
-        model.learn(40)
-    assert len(model.dataset) == 0
+        model.learn(40)  # checked at the start, whichever states the rollouts would draw
+    assert len(model.dataset) == 0 and model.num_timesteps == 0

@@ -23,6 +23,7 @@ from dagger_gym.runs import (
     require_extra,
     write_run_files,
 )
+from dagger_gym.trainers.collectors.ray.cluster import RayCollectorError
 
 __all__ = ["SCREENSHOT_FORMATS", "play", "train"]
 
@@ -71,7 +72,10 @@ def train(args: argparse.Namespace) -> Path:
     with removed_on_failure(run_dir):
         write_run_files(run_dir, resolved, ["dagger-gym", *args.argv])
         model.set_logger(configure(str(run_dir), ["stdout", "csv", "tensorboard"]))
-        model.learn(n_timesteps, progress_bar=args.progress_bar)
+        try:
+            model.learn(n_timesteps, progress_bar=args.progress_bar)
+        except RayCollectorError as error:  # a lost node, timed-out shards: the rounds are kept
+            raise CommandError(one_line(error)) from error
     model.save(run_dir / "model.zip")
     model.save_dataset(run_dir / "dataset.npz")
     _learning_curve(run_dir, model.learning_curve_metric, args.algo, args.env)

@@ -228,11 +228,12 @@ class ClonedRollouts:
         return int(getattr(spec, "max_episode_steps", None) or 1000)
 
     def _before_learn(self, total_timesteps: int) -> None:
-        """Say how many steps the rollouts will simulate: they dominate the run's cost."""
+        """Check that clones replay, and say how many steps the rollouts will simulate."""
         super()._before_learn(total_timesteps)  # type: ignore[misc]
         share = self._rollout_share()
         if share <= 0.0:
             return
+        self._rollouts()  # built once, and its replay checked before anything is collected
         budget = total_timesteps - self.num_timesteps  # type: ignore[attr-defined]
         per_step = share * self._rollout_copies() * self._rollout_length()
         message = (

@@ -48,6 +48,7 @@ from dagger_gym.learners.hedge import Hedge
 from dagger_gym.policies import LinearPolicy, is_composite
 from dagger_gym.trainers.collectors.draws import collection_seed
 from dagger_gym.trainers.collectors.local import RoundCollector
+from dagger_gym.trainers.collectors.ray.collector import check_collector_kwargs
 from dagger_gym.trainers.files.serialization import SafeSerialization
 from dagger_gym.trainers.imitation.arguments import (
     check_collector,
@@ -209,6 +210,7 @@ class ImitationAlgorithm(
         self.collector_type = collector
         self.ray_address = ray_address
         self.collector_kwargs = dict(collector_kwargs or {})
+        check_collector_kwargs(self.collector_kwargs)  # a typo named now, not at learn
         driver_envs = 1 if collector == "ray" else n_envs  # the workers hold the real ones
         self.expert = expert
         if _init_setup_model:

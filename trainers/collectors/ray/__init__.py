@@ -10,8 +10,17 @@ extra: ``pip install "dagger-gym[ray]"``.
 
 from __future__ import annotations
 
-from dagger_gym.trainers.collectors.ray.cluster import connect, import_ray
-from dagger_gym.trainers.collectors.ray.collector import CollectionFailed, RayCollector
+from dagger_gym.trainers.collectors.ray.cluster import (
+    RayCollectorError,
+    RayUnreachable,
+    connect,
+    import_ray,
+)
+from dagger_gym.trainers.collectors.ray.collector import (
+    CollectionFailed,
+    RayCollector,
+    check_collector_kwargs,
+)
 from dagger_gym.trainers.collectors.ray.shards import Shard, merge_shards
 from dagger_gym.trainers.collectors.ray.worker import CollectionWorker
 
@@ -19,7 +28,10 @@ __all__ = [
     "CollectionFailed",
     "CollectionWorker",
     "RayCollector",
+    "RayCollectorError",
+    "RayUnreachable",
     "Shard",
+    "check_collector_kwargs",
     "connect",
     "import_ray",
     "merge_shards",

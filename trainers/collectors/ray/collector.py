@@ -12,12 +12,15 @@
    records, and appends them to D in one call: a seeded Ray run's dataset equals a local run's
    with the same number of envs.
 
-Faults. A worker whose process or node dies is replaced by a new actor (its envs rebuilt and
+Faults (:mod:`~dagger_gym.trainers.collectors.ray.faults`). A worker whose process or node dies,
+or whose shard takes longer than ``timeout``, is replaced by a new actor (its envs rebuilt and
 reset, their episode numbering continued) and its shard collected again; nothing of a round
 reaches D before every shard has arrived, so a retried shard can be neither lost nor counted
-twice. After ``max_restarts`` replacements within one round the round fails with
-:class:`CollectionFailed`, D and the last checkpoint as they were. A worker that raises (a bug,
-an expert's error) is not retried: its traceback is raised in the driver.
+twice. After ``max_restarts`` replacements within one round, or a replacement that cannot start
+within ``start_timeout`` (a node left and the cluster lacks its CPUs), the round fails with
+:class:`CollectionFailed`, D and the last checkpoint as they were, and its workers stopped (so a
+resume in the same process finds their CPUs free). A worker that raises (a bug, an expert's
+error) is not retried: its traceback is raised in the driver.
 
 A replaced worker's envs start new episodes from fresh resets (seeded from the env seed, the
 env and how many times it was replaced), so from that round on the run is still exact in its
@@ -26,6 +29,8 @@ counts but no longer draw-for-draw the local run.
 
 from __future__ import annotations
 
+import difflib
+import inspect
 import time
 import warnings
 from collections.abc import Callable
@@ -36,20 +41,23 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecTranspose
 
 from dagger_gym.experts import Expert
 from dagger_gym.trainers.collectors.env_copies import copy_factory
-from dagger_gym.trainers.collectors.ray.cluster import connect, import_ray
+from dagger_gym.trainers.collectors.ray.cluster import (
+    connect,
+    cpu_arithmetic,
+    import_ray,
+    local_too_small,
+    started_here,
+)
+from dagger_gym.trainers.collectors.ray.faults import CollectionFailed, RoundTasks
 from dagger_gym.trainers.collectors.ray.shards import Shard, merge_shards
 from dagger_gym.trainers.collectors.ray.worker import CollectionWorker
 from dagger_gym.trainers.loop.evaluation import EvaluationEpisodes, RoundEvaluator
 from dagger_gym.trainers.loop.protocol import CollectedRound, CollectedStep
 
-__all__ = ["CollectionFailed", "RayCollector"]
+__all__ = ["CollectionFailed", "RayCollector", "check_collector_kwargs"]
 
 _RESEED = 1_000_003
 """Env seeds of a replaced worker: ``seed + j + replacements * _RESEED``."""
-
-
-class CollectionFailed(RuntimeError):
-    """A round could not be collected: a worker kept dying, or raised."""
 
 
 class RayCollector:
@@ -64,15 +72,18 @@ class RayCollector:
         num_workers: Ray actors.
         envs_per_worker: Envs in each actor (the run has ``num_workers * envs_per_worker``).
         address: A Ray cluster to attach to (``"auto"``: the one ``ray start`` runs on this
-            machine; ``"ray://host:10001"``: a remote one). None: the Ray already initialised
-            in this process, or a new local one.
+            machine; ``"ray://host:10001"``: a remote one; ``"host:port"``, which must answer).
+            None: the Ray already initialised in this process, else the cluster ``ray start``
+            recorded on this machine if its head still answers, else a new Ray on this machine
+            alone (:func:`~dagger_gym.trainers.collectors.ray.cluster.connect`).
         max_restarts: Worker replacements allowed within one round before it fails.
-        timeout: Seconds a shard may take before its worker is treated as lost (None: no
-            limit).
+        timeout: Seconds a shard may take before its worker is treated as lost and replaced
+            (None: no limit); a replacement's start is bounded by ``start_timeout`` instead.
         num_cpus: CPUs each actor asks Ray for (1: one env process per core, as
             ``SubprocVecEnv``).
-        start_timeout: Seconds the workers may take to start (Ray waits for CPUs that an
-            autoscaler may add; a cluster without them fails here, saying so).
+        start_timeout: Seconds the workers, and a replacement within a round, may take to
+            start (Ray waits for CPUs that an autoscaler may add; a cluster without them fails
+            here, with the CPU arithmetic; a Ray started here alone fails at once).
         seed: Env seed of env 0 (env j: ``seed + j``, as SB3 seeds a VecEnv), or None.
     """
 
@@ -143,26 +154,38 @@ class RayCollector:
         """Start the workers: each builds and resets its envs (the driver's stay unused).
 
         Raises:
-            CollectionFailed: If the workers have not all started within ``start_timeout``
-                (the cluster lacks the CPUs they ask for, or their envs fail to build).
+            CollectionFailed: At once if this process started the Ray it runs on (no address:
+                no autoscaler can add CPUs) and it has fewer CPUs than the workers need; else
+                if the workers have not all started within ``start_timeout`` (the cluster lacks
+                or other actors hold the CPUs they ask for, or their envs fail to build).
         """
-        needed = self.num_workers * self.num_cpus
-        available = float(self.ray.cluster_resources().get("CPU", 0.0))
-        shortage = (
-            f"{self.num_workers} workers of num_cpus={self.num_cpus:g} need {needed:g} CPUs and "
-            f"the Ray cluster has {available:g}: lower num_workers, pass "
-            "collector_kwargs={'num_cpus': ...} below 1, or add nodes (ray start --address ...)"
+        arithmetic, short, busy = cpu_arithmetic(self.ray, self.num_workers, self.num_cpus)
+        if short and started_here(self.ray):
+            raise CollectionFailed(local_too_small(self.ray, self.num_workers, self.num_cpus))
+        fixes = (
+            "lower num_workers, pass collector_kwargs={'num_cpus': ...} below 1, or add nodes "
+            "(ray start --address ...)"
         )
-        if needed > available:
-            warnings.warn(shortage + "; waiting for an autoscaler.", stacklevel=3)
+        if short:
+            warnings.warn(f"{arithmetic}: {fixes}; waiting for an autoscaler.", stacklevel=3)
         state = self.ray.put(self.trainer.replica_state())
         self.workers = [self._spawn(index, state) for index in range(self.num_workers)]
         try:
             pids = [worker.pid.remote() for worker in self.workers]
             self.ray.get(pids, timeout=self.start_timeout)
-        except self.ray.exceptions.GetTimeoutError:
+        except BaseException as error:
             self.close()
-            reason = shortage if needed > available else "their envs may not build there"
+            if not isinstance(error, self.ray.exceptions.GetTimeoutError):
+                raise
+            if short:
+                reason = f"{arithmetic}: {fixes}"
+            elif busy:
+                reason = (
+                    f"{arithmetic}: other actors hold the rest (another run's workers?): stop "
+                    f"them, or {fixes}"
+                )
+            else:
+                reason = "their envs may not build there"
             raise CollectionFailed(
                 f"The Ray workers did not start within {self.start_timeout:g} s: {reason}."
             ) from None
@@ -294,53 +317,8 @@ class RayCollector:
         tasks: dict[int, Callable[[Any, int], Any]],
         what: str = "collected",
     ) -> dict[int, Any]:
-        """Run ``tasks[i]`` on worker i; replace the workers that die and run theirs again."""
-        ray = self.ray
-        pending = {task(self.workers[index], index): index for index, task in tasks.items()}
-        shards: dict[int, Any] = {}
-        restarts = 0
-        deadline = None if self.timeout is None else time.monotonic() + self.timeout
-        while pending:
-            left = None if deadline is None else max(deadline - time.monotonic(), 0.0)
-            ready, _ = ray.wait(list(pending), num_returns=1, timeout=left)
-            if not ready:  # the round's time is up: the late workers are lost
-                ready = list(pending)
-                lost = [pending[ref] for ref in ready]
-                for index in lost:
-                    ray.kill(self.workers[index])
-            for ref in ready:
-                index = pending.pop(ref)
-                try:
-                    shards[index] = ray.get(ref, timeout=0 if deadline else None)
-                    continue
-                except ray.exceptions.RayTaskError as error:
-                    if not _worker_lost(ray, error):
-                        raise CollectionFailed(
-                            f"Round {round_number}: worker {index} (envs "
-                            f"{self.env_indices(index)}) raised; its traceback:\n{error}"
-                        ) from None
-                except (ray.exceptions.RayActorError, ray.exceptions.GetTimeoutError):
-                    pass
-                restarts += 1
-                if restarts > self.max_restarts:
-                    kept = (
-                        "Nothing of this round was added to the dataset and the"
-                        if what == "collected"
-                        else "The"
-                    )
-                    raise CollectionFailed(
-                        f"Round {round_number} could not be {what}: workers died "
-                        f"{restarts} times (max_restarts={self.max_restarts}). {kept} "
-                        "checkpoint of the last complete round is intact: check the "
-                        "cluster's nodes, then resume the run (or raise "
-                        "collector_kwargs['max_restarts'])."
-                    )
-                self.replacements[index] += 1
-                self.workers[index] = self._spawn(index, state)
-                pending[tasks[index](self.workers[index], index)] = index
-                if deadline is not None:
-                    deadline = time.monotonic() + self.timeout  # type: ignore[operator]
-        return shards
+        """Run ``tasks[i]`` on worker i; replace the workers that are lost (:mod:`.faults`)."""
+        return RoundTasks(self, state, round_number, tasks, what).run()
 
     def _merge(self, shards: list[Shard]) -> CollectedRound:
         """The round's rows and counters; keeps the envs' episode counts for restarts."""
@@ -354,6 +332,48 @@ class RayCollector:
         return collected
 
 
+_TRAINER_ARGUMENTS = {
+    "num_workers": "num_workers",
+    "envs_per_worker": "envs_per_worker",
+    "address": "ray_address",
+    "seed": "seed",
+}
+""":class:`RayCollector` arguments the trainer passes itself, and the trainer's name for them."""
+
+
+def collector_kwargs_keys() -> list[str]:
+    """The keys ``collector_kwargs`` may hold: :class:`RayCollector`'s own arguments."""
+    parameters = list(inspect.signature(RayCollector.__init__).parameters)
+    internal = {"self", "trainer", "expert", "first_episode", *_TRAINER_ARGUMENTS}
+    return sorted(name for name in parameters if name not in internal)
+
+
+def check_collector_kwargs(kwargs: dict[str, Any] | None) -> None:
+    """Refuse keys of a trainer's ``collector_kwargs`` that :class:`RayCollector` does not take.
+
+    Called where the trainer is built, so that a typo fails there rather than at ``learn``.
+
+    Raises:
+        ValueError: One line naming the first bad key, the close match ("did you mean ...?")
+            or the trainer's own argument it belongs to, and the valid keys.
+    """
+    valid = collector_kwargs_keys()
+    for key in kwargs or {}:
+        if key in valid:
+            continue
+        if key in _TRAINER_ARGUMENTS:
+            hint = (
+                f" pass {_TRAINER_ARGUMENTS[key]}= to the trainer itself, not in collector_kwargs."
+            )
+        else:
+            close = difflib.get_close_matches(str(key), valid, n=1)
+            hint = f" did you mean {close[0]!r}?" if close else ""
+        raise ValueError(
+            f"collector_kwargs has an unknown key {key!r}:{hint} The valid keys: "
+            f"{', '.join(valid)}."
+        )
+
+
 def _method_name(method: Any, trainer: Any) -> str:
     """The name of a method of ``trainer`` (what a worker's replica runs under that name)."""
     name = getattr(method, "__name__", None)
@@ -363,12 +383,6 @@ def _method_name(method: Any, trainer: Any) -> str:
             f"{method!r}, which is not a method of the trainer."
         )
     return name
-
-
-def _worker_lost(ray: Any, error: Exception) -> bool:
-    """Whether a task error means the worker's process or node went away (not a bug)."""
-    cause = getattr(error, "cause", None)
-    return isinstance(cause, ray.exceptions.RayActorError | ray.exceptions.WorkerCrashedError)
 
 
 def _check_vec_wrappers(env: VecEnv) -> bool:

@@ -52,7 +52,9 @@ def test_env_conforms(env_id):
 def test_restoring_a_state_replays_the_same_future(env_id):
     env = make_task(env_id)
     env.reset(seed=3)
-    env.step(env.action_space.sample())
+    env.action_space.seed(3)  # the same actions every run: the test cannot flake
+    if any(env.step(env.action_space.sample())[2:4]):  # an episode ended by the first action
+        env.reset(seed=4)
     state = env.unwrapped.get_state()
     assert isinstance(state, dict) and GENERATOR_KEY in state, (
         f"{env_id}: get_state() returns a dict holding the random generator's state under "

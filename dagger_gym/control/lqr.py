@@ -13,7 +13,6 @@ does, and the control ``u = -K x`` (plus ``k`` for :func:`tvlqr`).
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 __all__ = ["dlqr", "tvlqr"]
 
@@ -122,6 +121,8 @@ def dlqr(
         _check_shape(N, (n, m), "N")
         check_symmetric(Q, "Q")
         check_psd(np.block([[Q, N], [N.T, R]]), "the joint cost [[Q, N], [N', R]]")
+    import scipy.linalg  # here, not at import: 14 MiB and 0.2 s that most runs never use
+
     try:
         P = scipy.linalg.solve_discrete_are(A, B, Q, R, s=N)
     except (np.linalg.LinAlgError, ValueError) as error:
@@ -233,6 +234,8 @@ def tvlqr(
     P = np.empty((horizon + 1, n, n))
     p = np.empty((horizon + 1, n))
     P[horizon] = Qf
+    import scipy.linalg  # here, not at import (see dlqr)
+
     p[horizon] = Qf @ x_ref[horizon]
     for t in range(horizon - 1, -1, -1):
         A_t, B_t, P_next = A[t], B[t], P[t + 1]

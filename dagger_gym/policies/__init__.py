@@ -1,5 +1,10 @@
-"""Policies beyond SB3's: mixtures (SMILe, SEARN), non-stationary (forward training), linear."""
+"""Policies beyond SB3's: mixtures (SMILe, SEARN), non-stationary (forward training), linear.
 
+Also the lean deterministic ``predict`` that collection and evaluation act through
+(:mod:`~dagger_gym.policies.lean`).
+"""
+
+from dagger_gym.policies.lean import LeanPredictor, lean_predictor, predict_actions
 from dagger_gym.policies.linear import (
     BOX_LOSSES,
     DISCRETE_LOSSES,
@@ -14,10 +19,13 @@ __all__ = [
     "BOX_LOSSES",
     "DISCRETE_LOSSES",
     "MULTI_BINARY_LOSSES",
+    "LeanPredictor",
     "LinearPolicy",
     "MixturePolicy",
     "NonStationaryPolicy",
     "TrainablePolicy",
     "WeightedMixture",
     "is_composite",
+    "lean_predictor",
+    "predict_actions",
 ]

@@ -21,6 +21,7 @@ import torch
 
 from dagger_gym.data import AggregatedDataset
 from dagger_gym.experts import Expert
+from dagger_gym.policies.lean import predict_actions
 from dagger_gym.trainers.collectors.local import RoundCollector
 from dagger_gym.trainers.loop.protocol import Rows, select_rows
 from dagger_gym.wrappers import QueryExpert
@@ -187,8 +188,9 @@ class RoundHooks:
         return draws.uniform()
 
     def _learner_actions(self, obs: Any) -> np.ndarray:
-        actions, _ = self.policy.predict(obs, deterministic=self.deterministic_collection)
-        return np.asarray(actions)
+        # The lean path (straight to the network, no per-call checks) where it gives predict's
+        # actions; predict itself otherwise (mixtures, stochastic collection, other policies).
+        return predict_actions(self.policy, obs, deterministic=self.deterministic_collection)
 
     def _mix(
         self, labels: np.ndarray, learner_actions: np.ndarray, use_expert: np.ndarray

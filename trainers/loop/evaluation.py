@@ -5,9 +5,12 @@ evaluation env. Episode ``k`` of an evaluation always starts from ``reset(seed=s
 rounds are compared on the same start states, and a score depends neither on how many envs run
 the episodes nor on the round. The episodes run side by side in one VecEnv (by default one env
 per episode), so a step of all of them costs one forward pass of the policy, not one per
-episode. Besides the return, the task's own metrics are averaged: an env reports them at an
-episode's end in ``info["task_metrics"]`` (``"weight"`` there is how much the episode counts,
-e.g. a word's number of characters, so the handwriting task's mean is the character accuracy).
+episode, and an SB3 policy's pass is its network's forward alone
+(:func:`~dagger_gym.policies.lean.lean_predictor`: ``predict``'s actions without its per-call
+mode switch, checks and distribution; other policies go through ``predict``). Besides the
+return, the task's own metrics are averaged: an env reports them at an episode's end in
+``info["task_metrics"]`` (``"weight"`` there is how much the episode counts, e.g. a word's
+number of characters, so the handwriting task's mean is the character accuracy).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecMonitor, is_vecenv_wrapped
 
 from dagger_gym.info_keys import TASK_METRICS_KEY
+from dagger_gym.policies.lean import lean_predictor
 
 __all__ = ["EVALUATION_SEED_OFFSET", "EvaluationEpisodes", "RoundEvaluator", "evaluation_seed"]
 
@@ -147,7 +151,9 @@ class RoundEvaluator:
 
         Args:
             policy: Anything with SB3's ``predict`` (its ``state`` is passed back with
-                ``episode_start``, as ``evaluate_policy`` does, for policies that carry one).
+                ``episode_start``, as ``evaluate_policy`` does, for policies that carry one);
+                SB3 policies that keep ``BasePolicy.predict`` act through the lean path, with
+                the same actions.
             training_env: The training VecEnv (its spec builds the default evaluation env).
 
         Returns:
@@ -203,19 +209,28 @@ class RoundEvaluator:
         observations = env.reset()
         states = None
         episode_starts = np.ones(n_envs, dtype=bool)
-        while (counts < targets).any():
-            actions, states = policy.predict(
-                observations, state=states, episode_start=episode_starts, deterministic=True
-            )
+        lean = lean_predictor(policy)  # predict's actions without its per-call work, or None
+        running = bool((counts < targets).any())
+        while running:
+            if lean is not None:
+                actions = lean(observations)
+            else:
+                actions, states = policy.predict(
+                    observations, state=states, episode_start=episode_starts, deterministic=True
+                )
             observations, rewards, dones, infos = env.step(actions)
             returns += rewards
             lengths += 1
-            for i in np.flatnonzero(dones & (counts < targets)):
-                if self._record(per_env[i], infos[i], float(returns[i]), int(lengths[i])):
-                    counts[i] += 1
-            returns[dones] = 0.0
-            lengths[dones] = 0
-            episode_starts = np.asarray(dones, dtype=bool).copy()
+            dones = np.asarray(dones, dtype=bool)
+            if dones.any():  # the bookkeeping of episode ends, only at the steps that have them
+                for i in np.flatnonzero(dones & (counts < targets)):
+                    if self._record(per_env[i], infos[i], float(returns[i]), int(lengths[i])):
+                        counts[i] += 1
+                returns[dones] = 0.0
+                lengths[dones] = 0
+                running = bool((counts < targets).any())
+            if lean is None:
+                episode_starts = dones.copy()
         episodes = EvaluationEpisodes()
         for env_episodes in per_env:
             episodes.extend(env_episodes)

@@ -20,9 +20,6 @@ slows them alike. What runs:
   Gymnasium 0.29 and SB3 2.2), running ``imitation_protocol.py``; skipped when absent. Made
   with ``python -m venv /tmp/imitvenv && /tmp/imitvenv/bin/pip install torch==2.13.0
   imitation==1.0.1`` (torch first and pinned, or pip brings a CUDA build);
-- ``--lean-collection``: this checkout once more, with collection acting through
-  :func:`dagger_gym.policies.predict_actions` (patched into ``RoundHooks._learner_actions`` for
-  those runs: what that hook would do through the lean path; the rows say ``now+hooks``).
 
 Times are CPU seconds (and wall seconds) for all seeds, construction included, with
 ``--threads`` torch threads
@@ -35,7 +32,7 @@ one step (torch's optimizer imports ``torch._dynamo``, and with it sympy, on its
 whoever trains).
 
     python benchmarks/default_speed.py [--baseline /tmp/leanbase]
-        [--imitation-python /tmp/imitvenv/bin/python] [--lean-collection] [--repeats 1]
+        [--imitation-python /tmp/imitvenv/bin/python] [--repeats 1]
         [--seeds 3] [--rounds 10] [--steps 500] [--eval-episodes 10] [--threads 1]
 """
 
@@ -95,15 +92,6 @@ def worker(args: argparse.Namespace) -> None:
     for module in (dagger_gym, evaluation):
         if not Path(module.__file__).resolve().is_relative_to(tree):
             raise RuntimeError(f"{module.__name__} comes from {module.__file__}, not from {tree}.")
-    if args.lean_collection:
-        # The change proposed for RoundHooks._learner_actions, applied for this run only.
-        from dagger_gym.policies import predict_actions
-        from dagger_gym.trainers.imitation.hooks import RoundHooks
-
-        def learner_actions(self: Any, obs: Any) -> Any:
-            return predict_actions(self.policy, obs, deterministic=self.deterministic_collection)
-
-        RoundHooks._learner_actions = learner_actions  # type: ignore[method-assign]
     runs = []
     import_seconds = time.perf_counter() - tic
     for seed in range(args.seeds):
@@ -144,12 +132,8 @@ def floor(python: str, kind: str) -> float:
     return float(run_json([python, "-c", FLOORS[kind] + "\n" + REPORT])) / 1024
 
 
-def tree_job(
-    tree: Path, n_eval_envs: int | None, args: argparse.Namespace, lean_collection: bool = False
-) -> list[str]:
+def tree_job(tree: Path, n_eval_envs: int | None, args: argparse.Namespace) -> list[str]:
     command = [sys.executable, str(Path(__file__).resolve()), "--worker", str(tree)]
-    if lean_collection:
-        command.append("--lean-collection")
     command += ["--seeds", str(args.seeds), "--rounds", str(args.rounds)]
     command += ["--steps", str(args.steps), "--eval-episodes", str(args.eval_episodes)]
     command += ["--threads", str(args.threads)]
@@ -181,9 +165,6 @@ def measure(args: argparse.Namespace) -> tuple[dict[str, list[dict[str, Any]]], 
         env = {**os.environ, "PYTHONPATH": path}
         for protocol, n_eval_envs in (("default", None), ("one-env", 1)):
             jobs[f"{name} {protocol}"] = (tree_job(tree, n_eval_envs, args), env)
-            if name == "now" and args.lean_collection:
-                command = tree_job(tree, n_eval_envs, args, lean_collection=True)
-                jobs[f"now+hooks {protocol}"] = (command, env)
     results: dict[str, list[dict[str, Any]]] = {name: [] for name in jobs}
     for repeat in range(args.repeats):
         for name, (command, env) in jobs.items():
@@ -225,7 +206,7 @@ def report(
     )
     rows = [("imitation", "imitation")] if imitation is not None else []
     for protocol in ("default", "one-env"):
-        rows += [(protocol, run) for run in ("base", "now", "now+hooks")]
+        rows += [(protocol, run) for run in ("base", "now")]
     for protocol, run in rows:
         name = run if run == "imitation" else f"{run} {protocol}"
         if name not in results:
@@ -238,7 +219,7 @@ def report(
         cells.append(f"{wall:>7.1f}")
         if imitation is not None:
             cells.append(f"{wall / median(results['imitation']):>10.2f} ")
-        if imitation and run in ("now", "now+hooks"):
+        if imitation and run == "now":
             met = cpu / imitation <= TARGETS[protocol]
             cells.append(f"<= {TARGETS[protocol]}: {'met' if met else 'NOT met'}")
         print(" ".join(cells))
@@ -275,12 +256,6 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=500)
     parser.add_argument("--eval-episodes", type=int, default=10)
     parser.add_argument("--threads", type=int, default=1, help="torch threads (0: its default)")
-    parser.add_argument(
-        "--lean-collection",
-        action="store_true",
-        help="also run this checkout with collection acting through predict_actions (the change "
-        "proposed for RoundHooks._learner_actions, patched into those runs)",
-    )
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     parser.add_argument("--n-eval-envs", type=int, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()

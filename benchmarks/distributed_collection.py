@@ -40,7 +40,7 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 
 import dagger_gym  # noqa: F401  (registers the tasks)
 from dagger_gym.experts import CostlyExpert, expert_for
-from dagger_gym.runs import MissingExtraError, require_extra
+from dagger_gym.extras import MissingExtraError, require_extra
 from dagger_gym.trainers import DAgger
 from dagger_gym.trainers.collectors.ray import Shard, merge_shards
 

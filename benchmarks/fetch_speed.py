@@ -31,7 +31,7 @@ from timing import (  # benchmarks/ is on the path
 )
 
 from dagger_gym.envs.fetch import registration
-from dagger_gym.runs import MissingExtraError, require_extra
+from dagger_gym.extras import MissingExtraError, require_extra
 from dagger_gym.wrappers import QueryExpert
 
 TASKS = ("Reach", "Push", "PickAndPlace")

@@ -25,7 +25,7 @@ import gymnasium as gym
 import numpy as np
 
 from dagger_gym.envs.highway import registration
-from dagger_gym.runs import MissingExtraError, require_extra
+from dagger_gym.extras import MissingExtraError, require_extra
 from dagger_gym.wrappers import QueryExpert
 
 ENV_ID = "DaggerGym/Highway-v0"

@@ -75,7 +75,7 @@ def one_seed(seed: int, rounds: int, steps: int, eval_episodes: int, eval_envs: 
             dagger.train(steps, rollout_round_min_episodes=1, rollout_round_min_timesteps=steps)
             mean, _ = evaluate_policy(dagger.policy, eval_venv, n_eval_episodes=eval_episodes)
             returns.append(float(mean))
-        labels = int(sum(len(dagger._all_demos[i].obs) for i in range(len(dagger._all_demos))))
+        labels = int(sum(len(demo.acts) for demo in dagger._all_demos))  # obs has one more
     return {
         "seconds": time.perf_counter() - tic,
         "cpu": time.process_time() - cpu,

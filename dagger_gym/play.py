@@ -21,7 +21,6 @@ from dagger_gym.runs import (
     RunError,
     check_env_id,
     make_run,
-    next_run_dir,
     trainer_class,
     write_run_files,
 )
@@ -76,12 +75,14 @@ def _count(text: str) -> int:
     return value
 
 
-def run_play(args: argparse.Namespace, overrides: dict[str, Any]) -> Path:
+def run_play(args: argparse.Namespace, overrides: dict[str, Any], run_dir: Path) -> Path:
     """Play ``args.rounds`` rounds of ``args.algo`` with the human as the expert; save the run.
 
     Args:
         args: The parsed ``play`` arguments (``args.argv``: the command line, for the record).
         overrides: The ``--hyperparams`` overrides, checked by the CLI.
+        run_dir: The run folder (the CLI chose it, and removes it if the session fails
+            before a round is saved).
 
     Returns:
         The run folder.
@@ -110,7 +111,6 @@ def run_play(args: argparse.Namespace, overrides: dict[str, Any]) -> Path:
     if args.algo == "hg-dagger":
         overrides["gate"] = "expert"  # the human's takeover key, not the zoo's discrepancy gate
     human = _human_expert(args, trainer, overrides)
-    run_dir = next_run_dir(args.log_folder, args.algo, args.env, args.variant)
     model, n_timesteps, resolved = make_run(
         args.algo,
         args.env,
@@ -146,10 +146,11 @@ def run_play(args: argparse.Namespace, overrides: dict[str, Any]) -> Path:
         human.close()
     rounds = len(model.round_history)
     if rounds:
-        from dagger_gym.plotting import plot_learning_curve
+        from dagger_gym.plotting import no_curve_message, plot_learning_curve
 
-        if plot_learning_curve(run_dir, model.learning_curve_metric, args.algo, args.env) is None:
-            print(f"No learning curve: the run logged no {model.learning_curve_metric}.")
+        metric = model.learning_curve_metric
+        if plot_learning_curve(run_dir, metric, args.algo, args.env) is None:
+            print(no_curve_message(run_dir, metric))
     stopped = " (stopped by the human)" if human.stop_requested else ""
     print(
         f"Run written to {run_dir}: {rounds} round(s){stopped}, {human.labels_given} human "

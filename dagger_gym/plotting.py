@@ -15,6 +15,7 @@ from pathlib import Path
 
 __all__ = [
     "DEFAULT_NAME",
+    "no_curve_message",
     "plot_learning_curve",
     "plot_output",
     "plot_runs",
@@ -185,3 +186,12 @@ def plot_learning_curve(
     if metric not in columns:
         return None
     return plot_runs([run_dir], Path(run_dir) / "learning_curve.png", metric, [name], title)
+
+
+def no_curve_message(run_dir: str | Path, metric: str) -> str:
+    """What to say when :func:`plot_learning_curve` drew nothing (a run without evaluation)."""
+    return (
+        f"No learning_curve.png: the run logged no {metric} (n_eval_episodes=0 trains without "
+        f"evaluation); plot another column of its progress.csv with "
+        f"`dagger-gym plot {run_dir} --metric COLUMN`."
+    )

@@ -6,14 +6,12 @@ holds ``config.yml`` (the resolved hyperparameters, plus ``seed``, ``algo``, ``e
 ``variant``), ``command.txt`` and ``versions.yml``, then whatever the trainer writes there
 (``model.zip``, ``dataset.npz``, logs). A command that fails before its first round is saved
 leaves no folder behind (:func:`removed_on_failure`), so that the next run gets the same
-``_<n>``. The optional extras (``pip install "dagger-gym[human]"``, ...) are named by
-:func:`require_extra`, which the CLI and the benchmarks call before they need one.
+``_<n>``.
 """
 
 from __future__ import annotations
 
 import contextlib
-import importlib
 import os
 import platform
 import re
@@ -30,8 +28,6 @@ from dagger_gym.naming import did_you_mean
 from dagger_gym.zoo import yaml_problem
 
 __all__ = [
-    "EXTRAS",
-    "MissingExtraError",
     "RunError",
     "check_env_id",
     "check_log_folder",
@@ -39,7 +35,6 @@ __all__ = [
     "next_run_dir",
     "read_run_config",
     "removed_on_failure",
-    "require_extra",
     "trainer_class",
     "versions",
     "write_run_files",
@@ -47,46 +42,12 @@ __all__ = [
 
 _VERSIONED_PACKAGES = ("dagger-gym", "gymnasium", "stable-baselines3", "torch", "numpy")
 
-EXTRAS: dict[str, tuple[str, ...]] = {
-    "human": ("pygame",),
-    "minari": ("minari",),
-    "highway": ("highway_env",),
-    "mujoco": ("mujoco", "gymnasium_robotics"),
-    "ray": ("ray",),
-}
-"""The optional extras of ``pyproject.toml`` and the modules each one installs."""
-
 _SAVED_ROUND_FILES = ("model.zip", "dataset.npz")
 """A run folder holding one of these has a completed round (it can be resumed): it is kept."""
 
 
 class RunError(ValueError):
     """An algorithm, task or hyperparameter that a run cannot be built from."""
-
-
-class MissingExtraError(RunError, ImportError):
-    """An optional extra (``pip install "dagger-gym[NAME]"``) that is not installed."""
-
-
-def require_extra(extra: str, needed_by: str) -> None:
-    """Import the modules of the optional ``extra``, or say in one line how to install it.
-
-    Args:
-        extra: A key of :data:`EXTRAS` (``"human"``, ``"ray"``, ...).
-        needed_by: What needs it, for the message (``"dagger-gym play"``).
-
-    Raises:
-        MissingExtraError: If one of its modules cannot be imported, naming the ``pip install``.
-    """
-    for module in EXTRAS[extra]:
-        try:
-            importlib.import_module(module)
-        except ImportError as error:
-            reason = " ".join(str(error).split()) or f"no module {module!r}"
-            install = f'pip install "dagger-gym[{extra}]"'
-            raise MissingExtraError(
-                f"{needed_by} needs the [{extra}] extra ({reason}): {install}"
-            ) from None
 
 
 def trainer_class(algo: str) -> type:

@@ -13,14 +13,13 @@ import numpy as np
 
 
 def real_ocr_data() -> Path:
-    """The real OCR file: ``DAGGER_GYM_OCR_DATA`` where it is set, else ``../shared/data``'s."""
-    from dagger_gym.envs.handwriting.corpus.ocr import ENV_VAR
+    """The real OCR file: the one ``DAGGER_GYM_OCR_DATA`` names, else ``../shared/data``'s."""
+    from dagger_gym.envs.handwriting.corpus.ocr import resolve_ocr_path
 
-    given = os.environ.get(ENV_VAR)
-    if given:
-        path = Path(given).expanduser()
-        return path / "ocr_letters.npz" if path.is_dir() else path
-    return Path(__file__).resolve().parents[1].parent / "shared/data/ocr_letters.npz"
+    try:
+        return resolve_ocr_path(None)  # the variable's file (or folder), as the library reads it
+    except FileNotFoundError:
+        return Path(__file__).resolve().parents[1].parent / "shared/data/ocr_letters.npz"
 
 
 def task_ids() -> list[str]:
@@ -193,7 +192,6 @@ def signal_after(expert: Any, labels: int, path: Path, fail: bool = False) -> An
                 return
             if fail:
                 raise RuntimeError(f"the expert failed at label {labels}")
-            import os
 
             import ray
 

@@ -531,3 +531,8 @@ def test_a_run_folder_without_a_saved_round_is_removed_when_the_command_fails(
         write_run_files(other, {"algo": "dagger"}, ["dagger-gym", "train"])
         raise RuntimeError
     assert not other.exists() and run_dir.is_dir()
+    existing = tmp_path / "logs" / "dagger" / "CartPole-v1_3"
+    existing.mkdir()
+    with pytest.raises(RuntimeError), removed_on_failure(existing):
+        raise RuntimeError
+    assert existing.is_dir()

@@ -27,7 +27,6 @@ from support import signal_after, wait_for_file
 from dagger_gym.experts import CostlyExpert, expert_for
 from dagger_gym.trainers import SEARN, AggreVaTe, DAgger, DAggerSysID, ForwardTraining
 from dagger_gym.trainers.collectors.ray import CollectionFailed, RayCollector
-from dagger_gym.trainers.collectors.ray.cluster import connect
 
 TIMEOUT = {"timeout": 120.0}
 """No shard may take longer: a hung test fails instead of waiting forever."""
@@ -277,11 +276,6 @@ def test_trainers_whose_rounds_end_as_they_go_refuse_ray() -> None:
         ForwardTraining("MlpPolicy", "CartPole-v1", collector="ray")
     with pytest.raises(ValueError, match="round_ends"):
         DAgger("MlpPolicy", "CartPole-v1", collector="ray", round_ends="episode")
-
-
-def test_an_address_where_no_cluster_runs_fails_at_once() -> None:
-    with pytest.raises(ConnectionError, match=r"No Ray cluster answers.*ray start --head"):
-        connect(ray, "127.0.0.1:1")  # Ray itself would retry for minutes
 
 
 def test_envs_a_worker_cannot_rebuild_are_refused(cluster: Cluster, cartpole_expert: Any) -> None:

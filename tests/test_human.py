@@ -250,7 +250,7 @@ def test_play_without_evaluation_saves_the_session_and_says_why_there_is_no_curv
                   hyperparams=("n_eval_episodes=0",))  # fmt: skip
     assert result.returncode == 0, result.stderr
     assert "Traceback" not in result.stderr
-    assert "No learning curve: the run logged no eval/mean_reward" in result.stdout
+    assert "No learning_curve.png: the run logged no eval/mean_reward" in result.stdout
     run = tmp_path / "dagger" / "CartPole-v1_1"
     assert len(AggregatedDataset.load(run / "dataset.npz")) == 20
     assert not (run / "learning_curve.png").exists()

@@ -105,7 +105,7 @@ def test_dict_observations_go_through_the_combined_extractor():
         assert lean_predictor(policy).mode in {"argmax", "mean"}
         for n in (1, 16):
             _same_as_predict(policy, _observations(space, n, seed=n))
-    # A dict missing a key, or a key unbatched: predict's own handling (and error).
+    # An unbatched dict: predict's own handling.
     obs = _observations(space, 4)
     unbatched = {key: value[0] for key, value in obs.items()}
     _same_as_predict(policy, unbatched)

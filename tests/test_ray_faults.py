@@ -68,17 +68,16 @@ def test_check_collector_kwargs_names_the_bad_key_its_match_and_the_valid_keys()
     with pytest.raises(ValueError, match="unknown key") as info:
         check_collector_kwargs({"max_restart": 3})
     message = str(info.value)
-    assert "'max_restart'" in message and "did you mean 'max_restarts'?" in message
+    assert "'max_restart'" in message and "Did you mean 'max_restarts'?" in message
     assert "max_restarts, num_cpus, start_timeout, timeout" in message and "\n" not in message
-    with pytest.raises(ValueError, match=r"'address': pass ray_address= to the trainer"):
+    with pytest.raises(ValueError, match=r"'address'\. Pass ray_address= to the trainer"):
         check_collector_kwargs({"address": "auto"})
     check_collector_kwargs({"max_restarts": 0, "timeout": None, "num_cpus": 0.5})
     check_collector_kwargs(None)
 
 
 def test_a_typo_in_collector_kwargs_fails_when_the_trainer_is_built() -> None:
-    """Needs ``check_collector_kwargs(self.collector_kwargs)`` in ImitationAlgorithm.__init__."""
-    with pytest.raises(ValueError, match=r"'max_restart': did you mean 'max_restarts'\?"):
+    with pytest.raises(ValueError, match=r"'max_restart'\. Did you mean 'max_restarts'\?"):
         DAgger("MlpPolicy", "CartPole-v1", collector="ray", collector_kwargs={"max_restart": 3})
 
 

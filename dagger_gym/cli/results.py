@@ -9,7 +9,8 @@ from pathlib import Path
 from typing import Any, cast
 
 from dagger_gym.cli.common import CommandError, one_line
-from dagger_gym.runs import check_env_id, read_run_config, require_extra, trainer_class
+from dagger_gym.extras import require_extra
+from dagger_gym.runs import check_env_id, read_run_config, trainer_class
 
 __all__ = ["convert_ocr", "evaluate", "export", "list_tasks", "plot"]
 

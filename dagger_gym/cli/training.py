@@ -15,12 +15,12 @@ from pathlib import Path
 from typing import Any
 
 from dagger_gym.cli.common import CommandError, one_line, parse_hyperparams
+from dagger_gym.extras import require_extra
 from dagger_gym.runs import (
     check_log_folder,
     make_run,
     next_run_dir,
     removed_on_failure,
-    require_extra,
     write_run_files,
 )
 from dagger_gym.trainers.collectors.ray.cluster import RayCollectorError
@@ -93,7 +93,7 @@ def play(args: argparse.Namespace) -> Path:
     require_extra("human", "dagger-gym play (its window and keyboard are pygame's)")
     run_dir = next_run_dir(args.log_folder, args.algo, args.env, args.variant)
     with removed_on_failure(run_dir):  # the folder run_play makes, if it fails before a round
-        return run_play(args, overrides)
+        return run_play(args, overrides, run_dir)
 
 
 def _check_ray_flags(args: argparse.Namespace, overrides: dict[str, Any]) -> None:
@@ -166,11 +166,7 @@ def _check_screenshot(path: str | None) -> None:
 
 def _learning_curve(run_dir: Path, default_metric: str, algo: str, env_id: str) -> None:
     """Draw ``learning_curve.png``, or say why there is none (a run without evaluation)."""
-    from dagger_gym.plotting import plot_learning_curve
+    from dagger_gym.plotting import no_curve_message, plot_learning_curve
 
     if plot_learning_curve(run_dir, default_metric, algo, env_id) is None:
-        print(
-            f"No learning_curve.png: the run logged no {default_metric} (n_eval_episodes=0 "
-            f"trains without evaluation); plot another column of its progress.csv with "
-            f"`dagger-gym plot {run_dir} --metric COLUMN`."
-        )
+        print(no_curve_message(run_dir, default_metric))

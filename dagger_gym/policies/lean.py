@@ -48,11 +48,13 @@ from stable_baselines3.common.distributions import (
 from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel, BasePolicy
 from torch import nn
 
+from dagger_gym.policies.protocol import is_composite
+
 __all__ = ["LeanPredictor", "lean_predictor", "predict_actions"]
 
 TIE_TOLERANCE = 1e-5
 """Logits closer than this (relative to their size, at least 1) take the distribution's path."""
-_SMALL_BATCH = 64
+_SMALL_BATCH = 16
 """Logit arrays up to this size are checked with Python floats, larger ones with numpy."""
 
 _ACTOR_CRITIC_PATH = ("predict", "_predict", "get_distribution", "_get_action_dist_from_latent")
@@ -227,7 +229,7 @@ def lean_predictor(policy: Any) -> LeanPredictor | None:
         return predictor
     if policy in _NO_PREDICTOR:
         return None
-    if getattr(type(policy), "composite", False) or not _keeps(policy, BasePolicy, ("predict",)):
+    if is_composite(policy) or not _keeps(policy, BasePolicy, ("predict",)):
         _NO_PREDICTOR.add(policy)
         return None
     predictor = _PREDICTORS[policy] = LeanPredictor(policy)

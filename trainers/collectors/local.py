@@ -59,6 +59,10 @@ class RoundCollector:
     evaluates_remotely = False
     """Evaluation runs in the trainer's process, on the trainer's own evaluation env."""
 
+    def evaluate(self, evaluator: Any) -> None:
+        """None: the trainer evaluates in its own process, on its own evaluation env."""
+        return None
+
     def __init__(
         self,
         env: VecEnv,

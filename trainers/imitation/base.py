@@ -14,7 +14,9 @@ RoundAlgorithm` (the loop every reduction shares); this file supplies the imitat
 3. evaluate the learner itself (not the mixture); the loop keeps the best round's policy
    ("return best pi_hat_i on validation"), logs, and checkpoints the dataset and the model.
 
-The hooks a trainer may override live in :mod:`~dagger_gym.trainers.imitation.hooks`
+The hooks a trainer may override live in :mod:`~dagger_gym.trainers.imitation.hooks`, the
+round's collection and evaluation through the collector (SB3's counters and callbacks) in
+:mod:`~dagger_gym.trainers.imitation.collection`
 (docs/architecture.md lists them with the data flow); env and expert preparation in
 :mod:`~dagger_gym.trainers.imitation.training_env`, evaluation in
 :mod:`~dagger_gym.trainers.loop.evaluation`, files in :mod:`~dagger_gym.trainers.imitation.files`
@@ -47,7 +49,6 @@ from dagger_gym.learners import OnlineLearner, make_learner
 from dagger_gym.learners.hedge import Hedge
 from dagger_gym.policies import LinearPolicy, is_composite
 from dagger_gym.trainers.collectors.draws import collection_seed
-from dagger_gym.trainers.collectors.local import RoundCollector
 from dagger_gym.trainers.collectors.ray.collector import check_collector_kwargs
 from dagger_gym.trainers.files.serialization import SafeSerialization
 from dagger_gym.trainers.imitation.arguments import (
@@ -60,18 +61,13 @@ from dagger_gym.trainers.imitation.arguments import (
     renamed_arguments,
     round_only_defaults,
 )
+from dagger_gym.trainers.imitation.collection import SB3Collection
 from dagger_gym.trainers.imitation.files import ImitationFiles
 from dagger_gym.trainers.imitation.hedge_mixture import use_fixed_mixture
-from dagger_gym.trainers.imitation.hooks import RoundHooks
 from dagger_gym.trainers.imitation.regret import online_update
 from dagger_gym.trainers.imitation.training_env import prepare_training_env, resolve_expert
-from dagger_gym.trainers.loop.evaluation import RoundEvaluator, evaluation_seed
-from dagger_gym.trainers.loop.protocol import (
-    CollectedRound,
-    CollectedStep,
-    Collector,
-    select_rows,
-)
+from dagger_gym.trainers.loop.evaluation import RoundEvaluator
+from dagger_gym.trainers.loop.protocol import Collector, select_rows
 from dagger_gym.trainers.loop.rounds import RoundAlgorithm, check_budget
 
 __all__ = ["ImitationAlgorithm", "round_only_defaults", "select_rows"]
@@ -89,7 +85,7 @@ _SUPPORTED_ACTION_SPACES = (
 
 
 class ImitationAlgorithm(
-    RoundHooks, ImitationFiles, SafeSerialization, RoundAlgorithm, BaseAlgorithm
+    SB3Collection, ImitationFiles, SafeSerialization, RoundAlgorithm, BaseAlgorithm
 ):
     """Interactive imitation learning as rounds of no-regret online learning.
 
@@ -346,76 +342,6 @@ class ImitationAlgorithm(
         callback.on_training_end()
         return self
 
-    def _make_collector(self, expert: Expert) -> Collector:
-        """The round collector: local (:class:`RoundCollector`) or on Ray."""
-        if self.collector is not None:
-            self.collector.close()  # a new learn(): new workers
-        if self.collector_type == "local":
-            assert self.env is not None
-            return RoundCollector(self.env, expert, self._next_episode)
-        from dagger_gym.trainers.collectors.ray import RayCollector
-
-        return RayCollector(
-            self,
-            expert,
-            self._next_episode,
-            num_workers=self.num_workers,
-            envs_per_worker=self.envs_per_worker,
-            address=self.ray_address,
-            seed=self.seed,
-            **self.collector_kwargs,
-        )
-
-    def _collect_round(self, target: int) -> CollectedRound:
-        """Collect one round through the collector; SB3's counters and callbacks per step."""
-        assert self.collector is not None and self._callback is not None
-        callback = self._callback
-        self._update_current_progress_remaining(self.num_timesteps, target)
-        self._update_learning_rate(self._optimizers())
-        episodes_ended = [0]
-
-        def on_step(step: CollectedStep) -> bool:
-            self.num_timesteps += step.counted
-            episodes_ended[0] += int(np.sum(step.dones))
-            new_obs, rewards, dones, infos = step.observations, step.rewards, step.dones, step.infos
-            self._update_info_buffer(infos, dones)
-            if new_obs is not None:  # None from Ray: the envs are the workers'
-                self._last_obs = new_obs  # type: ignore[assignment]
-                self._last_episode_starts = dones
-            callback.update_locals(locals())
-            return bool(callback.on_step())
-
-        callback.on_rollout_start()
-        self.collector.begin_round(self._collection_seed, self._round)
-        steps = min(self.steps_per_round, target - self.num_timesteps)
-        progress = None
-        if self.ends_rounds_itself:
-            progress = self._round_progress
-        elif self.round_ends == "episode":  # a lap per env, or the step cap if it comes first
-            n_envs = self.collector.n_envs
-            progress = lambda recorded, taken: steps if episodes_ended[0] >= n_envs else taken  # noqa: E731
-        collected = self.collector.collect(
-            steps,
-            act=self._behaviour_actions,
-            record=self._record,
-            on_step=on_step,
-            progress=progress,
-            budget_left=lambda: target - self.num_timesteps,
-            after_step=self._after_step,
-        )
-        self._next_episode = self.collector.next_episode
-        callback.on_rollout_end()
-        return collected
-
-    def _round_stats(self, collected: CollectedRound) -> dict[str, float]:
-        assert self.dataset is not None
-        stats: dict[str, float] = {"expert_labels": len(self.dataset)}
-        if collected.steps_collected:  # not for BC.fit's rounds, which collect nothing
-            stats["expert_action_fraction"] = (
-                collected.expert_actions_executed / collected.steps_collected
-            )
-        return stats
-
     def _update(self, new_indices: np.ndarray) -> dict[str, float]:
         return self._update_policy(new_indices)
 
@@ -430,26 +356,6 @@ class ImitationAlgorithm(
         return online_update(
             self.learner, self.dataset, new_indices, self._round, self._online_losses
         )
-
-    # ------------------------------------------------------------------ evaluation
-    def _evaluate(self) -> dict[str, float] | None:
-        """Evaluate the learner (not the mixture); on Ray, in the workers."""
-        if self.n_eval_episodes == 0:
-            return None
-        if self._evaluator is None:
-            self._evaluator = RoundEvaluator(
-                self.eval_env_arg,
-                self.eval_env_kwargs,
-                self.n_eval_episodes,
-                self.n_eval_envs,
-                evaluation_seed(self.seed),
-            )
-        assert self.env is not None
-        if self.collector is not None and self.collector.evaluates_remotely:
-            stats = self.collector.evaluate(self._evaluator)
-            if stats is not None:
-                return stats
-        return self._evaluator.evaluate(self.policy, self.env)
 
     @property
     def best_mean_reward(self) -> float:

@@ -29,7 +29,6 @@ counts but no longer draw-for-draw the local run.
 
 from __future__ import annotations
 
-import difflib
 import inspect
 import time
 import warnings
@@ -40,6 +39,7 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecTransposeImage
 
 from dagger_gym.experts import Expert
+from dagger_gym.naming import did_you_mean
 from dagger_gym.trainers.collectors.env_copies import copy_factory
 from dagger_gym.trainers.collectors.ray.cluster import (
     connect,
@@ -272,7 +272,8 @@ class RayCollector:
         def task(worker: Any, index: int) -> Any:
             return worker.collect.remote(state, round_number, n_steps, seed, hooks)
 
-        shards = self._gather(state, round_number, dict.fromkeys(range(self.num_workers), task))
+        tasks = dict.fromkeys(range(self.num_workers), task)
+        shards = RoundTasks(self, state, round_number, tasks, "collected").run()  # faults: .faults
         return [shards[index] for index in range(self.num_workers)]
 
     def evaluate(self, evaluator: RoundEvaluator) -> dict[str, float] | None:
@@ -304,21 +305,11 @@ class RayCollector:
             return task
 
         tasks = {index: task_for(block) for index, block in enumerate(blocks) if len(block)}
-        results = self._gather(state, self._round_number, tasks, "evaluated")
+        results = RoundTasks(self, state, self._round_number, tasks, "evaluated").run()
         episodes = EvaluationEpisodes()
         for index in sorted(results):
             episodes.extend(results[index])
         return episodes.summary()
-
-    def _gather(
-        self,
-        state: Any,
-        round_number: int,
-        tasks: dict[int, Callable[[Any, int], Any]],
-        what: str = "collected",
-    ) -> dict[int, Any]:
-        """Run ``tasks[i]`` on worker i; replace the workers that are lost (:mod:`.faults`)."""
-        return RoundTasks(self, state, round_number, tasks, what).run()
 
     def _merge(self, shards: list[Shard]) -> CollectedRound:
         """The round's rows and counters; keeps the envs' episode counts for restarts."""
@@ -362,14 +353,11 @@ def check_collector_kwargs(kwargs: dict[str, Any] | None) -> None:
         if key in valid:
             continue
         if key in _TRAINER_ARGUMENTS:
-            hint = (
-                f" pass {_TRAINER_ARGUMENTS[key]}= to the trainer itself, not in collector_kwargs."
-            )
+            hint = f" Pass {_TRAINER_ARGUMENTS[key]}= to the trainer itself, not here."
         else:
-            close = difflib.get_close_matches(str(key), valid, n=1)
-            hint = f" did you mean {close[0]!r}?" if close else ""
+            hint = did_you_mean(key, valid)
         raise ValueError(
-            f"collector_kwargs has an unknown key {key!r}:{hint} The valid keys: "
+            f"collector_kwargs has an unknown key {key!r}.{hint} The valid keys: "
             f"{', '.join(valid)}."
         )
 

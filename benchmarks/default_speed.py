@@ -3,7 +3,8 @@
 The protocol of issue 19 (and of ``imitation``'s DAgger on CartPole): 3 seeds x 10 rounds of
 500 expert labels on CartPole-v1 with the shipped expert, 10 deterministic evaluation episodes
 after each round, everything else at its default (``DAgger("MlpPolicy", "CartPole-v1",
-steps_per_round=500, seed=s)``: warm-started Follow-the-Leader, 1,000 gradient steps a round).
+steps_per_round=500, seed=s)``: warm-started Follow-the-Leader with its default schedule of
+gradient steps, the optimizer SB3 builds, run by the learner with its fused Adam kernel).
 Two evaluation set-ups: the default (one evaluation env per episode, stepped together) and one
 evaluation env running the episodes one after another, as ``imitation``'s ``evaluate_policy``
 on one env does (``n_eval_envs=1``).
@@ -232,6 +233,11 @@ def report(
             parts = [median(results[name], key) / args.seeds for key in SPLIT]
             cells = "".join(f" {value:>8.2f}" for value in [*parts, total - sum(parts)])
             print(f"{'':<16} {name:<18}{cells}")
+    print("\nmean evaluation return after each round (over seeds; first repeat)")
+    for name, runs in results.items():
+        returns = [run["returns"] for run in runs[0]["runs"]]
+        means = [statistics.fmean(column) for column in zip(*returns, strict=True)]
+        print(f"  {name:<18} " + " ".join(f"{value:>5.0f}" for value in means))
     training = floors["train"] - floors["import"]
     print(
         f"\npeak RSS, MiB (floors: torch + SB3 imported {floors['import']:.0f}; one training step "

@@ -226,3 +226,93 @@ def test_sample_losses_are_per_sample_and_average_to_mean_loss(name):
     learner.sample_losses(dataset, indices)
     assert policy.training, "scoring restores the policy's mode"
     assert all(p.grad is None for p in policy.parameters()), "scoring takes no gradient"
+
+
+def test_the_default_schedule_spends_steps_where_the_dataset_is_large():
+    learner = WarmStartFTL()
+    assert [learner.steps_for(n) for n in (1, 500, 1920, 3000, 6400, 50_000)] == [
+        300,  # the fewest: a first round of a few hundred labels still gets fitted
+        300,
+        300,
+        469,  # ten passes of 64 over 3,000 samples, rounded up
+        1000,
+        1000,  # the most: a round's cost stays bounded
+    ]
+    assert WarmStartFTL(max_epochs=2).steps_for(50_000) == 1000
+    assert WarmStartFTL(max_epochs=2).steps_for(16_000) == 500
+    assert WarmStartFTL(batch_size=256).steps_for(12_800) == 500
+    # A count the user gives is taken every round, whatever |D|.
+    assert {WarmStartFTL(gradient_steps=40).steps_for(n) for n in (1, 10**6)} == {40}
+    assert FTRL().steps_for(3000) == 469 and FTRL(gradient_steps=7).steps_for(3000) == 7
+
+
+def test_a_round_takes_and_logs_the_steps_of_its_schedule():
+    dataset = _cartpole_data(n=3000)
+    learner, policy = WarmStartFTL(), _mlp_policy()
+    learner.setup(policy, policy.optimizer, seed=0)
+    spy = []
+    original = learner._stepper
+
+    def counting_stepper(*args):
+        step = original(*args)
+
+        def counted(batch):
+            spy.append(len(batch["actions"]))
+            return step(batch)
+
+        return counted
+
+    learner._stepper = counting_stepper
+    stats = learner.update(dataset, np.arange(3000), 1)
+    assert len(spy) == 469 and stats["gradient_steps"] == 469.0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "words"),
+    [
+        ({"gradient_steps": 500, "max_epochs": 5}, "pass one of the two"),
+        ({"max_epochs": 0}, "max_epochs must be a positive number"),
+        ({"gradient_steps": 0}, "gradient_steps must be a positive integer"),
+    ],
+)
+def test_schedule_arguments_that_contradict_or_cannot_work_are_refused(kwargs, words):
+    with pytest.raises(ValueError, match=words):
+        WarmStartFTL(**kwargs)
+
+
+def test_a_trainer_records_the_schedule_and_its_steps_per_round():
+    model = _dagger(None, learner_kwargs={"max_epochs": 1}).learn(600)
+    # 200 labels a round: the schedule's floor of 300 steps, the same 300 in every round here.
+    assert [row["gradient_steps"] for row in model.round_history] == [300.0, 300.0, 300.0]
+    assert model.learner.hyperparameters()["max_epochs"] == 1
+    assert model.learner.hyperparameters()["gradient_steps"] is None
+
+
+def test_an_adam_left_at_the_default_kernel_steps_with_the_fused_one():
+    policy = _mlp_policy()
+    assert policy.optimizer.param_groups[0]["fused"] is None
+    learner = WarmStartFTL(gradient_steps=1)
+    learner.setup(policy, policy.optimizer)
+    assert learner.optimizer is policy.optimizer  # changed in place: the one saved with a model
+    assert all(group["fused"] for group in policy.optimizer.param_groups)
+    state = policy.optimizer.state_dict()
+    restored = _mlp_policy()
+    restored.optimizer.load_state_dict(state)
+    assert restored.optimizer.param_groups[0]["fused"] is True
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda params: torch.optim.Adam(params, lr=1e-3, foreach=True),  # the user's choice
+        lambda params: torch.optim.Adam(params, lr=1e-3, foreach=False),
+        lambda params: torch.optim.SGD(params, lr=1e-3),  # no fused kernel of the same update
+    ],
+    ids=["foreach", "for-loop", "sgd"],
+)
+def test_an_optimizer_the_user_configured_is_left_as_it_is(make):
+    policy = _mlp_policy()
+    optimizer = make(policy.parameters())
+    before = [dict(group, params=None) for group in optimizer.param_groups]
+    WarmStartFTL(gradient_steps=1).setup(policy, optimizer)
+    assert [dict(group, params=None) for group in optimizer.param_groups] == before

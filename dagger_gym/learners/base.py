@@ -10,6 +10,7 @@ which one it holds.
 
 from __future__ import annotations
 
+import functools
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from typing import Any
@@ -22,13 +23,63 @@ from dagger_gym.data import AggregatedDataset
 from dagger_gym.learners.batches import DatasetTensors
 from dagger_gym.learners.losses import imitation_losses
 
-__all__ = ["LossFunction", "OnlineLearner"]
+__all__ = ["LossFunction", "OnlineLearner", "use_fused_kernel"]
 
 LossFunction = Callable[[nn.Module, dict[str, Any]], torch.Tensor]
 """Per-sample losses of a policy on a batch of torch tensors (``obs``, ``actions``, ...)."""
 
 _SCORING_CHUNK = 4096
 """Samples per forward pass when scoring without gradients."""
+
+_FUSABLE = (torch.optim.Adam, torch.optim.AdamW)
+"""Optimizers whose fused kernel computes the same update as their per-tensor loop."""
+
+
+@functools.cache
+def _fused_supported(device_type: str, dtype: torch.dtype) -> bool:
+    """Whether this torch has a fused Adam kernel for parameters of that device and dtype."""
+    try:
+        torch.optim.Adam(
+            [torch.zeros(1, device=device_type, dtype=dtype, requires_grad=True)], fused=True
+        )
+    except (RuntimeError, ValueError, TypeError):  # older torch, or no kernel for the device
+        return False
+    return True
+
+
+def use_fused_kernel(optimizer: torch.optim.Optimizer) -> torch.optim.Optimizer:
+    """Switch an Adam or AdamW optimizer left at torch's default kernel to the fused one.
+
+    The fused kernel updates every parameter in one call instead of a Python loop of small
+    tensor operations: on the CartPole MLP it takes an Adam step from 0.40 ms to 0.10 ms, a
+    third of a gradient step (measured in ``benchmarks/default_speed.py``'s runs). The update
+    is the same Adam update (to float rounding). The optimizer is changed in place, so that
+    the policy's ``optimizer`` (saved with the model) is the one stepped. Left alone: other
+    optimizers, a kernel the user chose (``foreach`` or ``fused`` set), differentiable or
+    capturable ones, and parameters no fused kernel of this torch supports.
+
+    Args:
+        optimizer: The policy's optimizer.
+
+    Returns:
+        The same optimizer.
+    """
+    if type(optimizer) not in _FUSABLE:
+        return optimizer
+    for group in optimizer.param_groups:
+        if group.get("fused") or group.get("foreach") is not None:
+            return optimizer
+        if group.get("differentiable") or group.get("capturable"):
+            return optimizer
+        for parameter in group["params"]:
+            if not parameter.is_floating_point() or not _fused_supported(
+                parameter.device.type, parameter.dtype
+            ):
+                return optimizer
+    for group in optimizer.param_groups:
+        group["fused"] = True
+    optimizer.defaults["fused"] = True
+    return optimizer
 
 
 class OnlineLearner(ABC):
@@ -72,12 +123,14 @@ class OnlineLearner(ABC):
         Args:
             policy: The policy (an SB3 ``BasePolicy`` or any module ``loss_fn`` understands).
             optimizer: Its optimizer (None for learners that build their own, like ConvexFTL).
+                An Adam or AdamW left at torch's default kernel is switched to the fused
+                one (:func:`use_fused_kernel`).
             device: Where batches go.
             seed: Seed of the minibatch sampling.
             loss_fn: Per-sample loss; default: negative log-likelihood of the expert's action.
         """
         self.policy = policy
-        self.optimizer = optimizer
+        self.optimizer = None if optimizer is None else use_fused_kernel(optimizer)
         self.device = torch.device(device)
         self.rng = np.random.default_rng(seed)
         if loss_fn is not None:
@@ -225,6 +278,8 @@ class OnlineLearner(ABC):
         # Listed once: policy.parameters() walks every submodule, a cost paid at each step.
         parameters = list(policy.parameters())
         max_grad_norm = self.max_grad_norm
+        # One norm kernel over all gradients where torch has one for them (not a Python loop).
+        foreach = all(p.device.type in ("cpu", "cuda") for p in parameters) or None
 
         def step(batch: dict[str, Any]) -> torch.Tensor:
             weights = batch["weights"]
@@ -233,7 +288,7 @@ class OnlineLearner(ABC):
             optimizer.zero_grad(set_to_none=True)
             objective.backward()
             if max_grad_norm is not None:
-                nn.utils.clip_grad_norm_(parameters, max_grad_norm)
+                nn.utils.clip_grad_norm_(parameters, max_grad_norm, foreach=foreach)
             optimizer.step()
             return loss.detach()
 

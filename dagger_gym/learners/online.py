@@ -8,6 +8,7 @@ and is no-regret for convex ones; online gradient descent takes a step on the ne
 from __future__ import annotations
 
 import functools
+import math
 import operator
 from typing import Any
 
@@ -25,35 +26,88 @@ __all__ = ["FTRL", "FollowTheLeader", "OnlineGradientDescent", "WarmStartFTL"]
 class WarmStartFTL(OnlineLearner):
     """Warm-started Follow-the-Leader: the default learner.
 
-    Each round continues training the current policy for a fixed number of gradient steps on
-    minibatches drawn uniformly from all of D. The policy tracks the leader (the minimiser of
-    the aggregate loss) without a refit, so the cost of a round is constant, not growing with
-    |D| as with :class:`FollowTheLeader`.
+    Each round continues training the current policy on minibatches drawn uniformly from all
+    of D. The policy tracks the leader (the minimiser of the aggregate loss, reference §3.1)
+    without a refit, so the cost of a round is bounded, not growing with |D| as with
+    :class:`FollowTheLeader`.
+
+    How many steps a round takes:
+
+    - ``gradient_steps=N``: N, every round.
+    - left out (the default): ``max_epochs`` passes' worth of minibatches over D
+      (``ceil(max_epochs * |D| / batch_size)``), at least 300 and at most 1,000
+      (:attr:`AUTO_STEPS`). A thousand steps of 64 on the 500 labels of a first round are
+      128 passes over them; the schedule spends the time where D is large. On CartPole
+      (3 seeds x 10 rounds of 500 labels, ``benchmarks/default_speed.py``) it takes 4,731
+      steps where 1,000 a round took 10,000, and every seed is at the expert's 500 from round
+      2 on, as with 1,000 a round; round 1 alone scores lower.
+
+    The steps taken are logged with the round's metrics (``dagger/gradient_steps``).
 
     Args:
-        gradient_steps: Gradient steps per round.
+        gradient_steps: Gradient steps per round (``None``: the schedule above).
         batch_size: Minibatch size.
         max_grad_norm: Gradient clipping.
+        max_epochs: Passes over D of the schedule (default 10); only without
+            ``gradient_steps``.
+
+    Raises:
+        ValueError: For a non-positive count, or ``max_epochs`` with ``gradient_steps``.
     """
 
+    AUTO_STEPS: tuple[int, int] = (300, 1000)
+    """The fewest and most steps a round takes when ``gradient_steps`` is left out."""
+    AUTO_EPOCHS: float = 10.0
+    """The passes over D of that schedule when ``max_epochs`` is left out too."""
+
     def __init__(
-        self, gradient_steps: int = 1000, batch_size: int = 64, max_grad_norm: float | None = 10.0
+        self,
+        gradient_steps: int | None = None,
+        batch_size: int = 64,
+        max_grad_norm: float | None = 10.0,
+        max_epochs: float | None = None,
     ) -> None:
         super().__init__(batch_size=batch_size, max_grad_norm=max_grad_norm)
-        if gradient_steps < 1:
-            raise ValueError(f"gradient_steps must be a positive integer, got {gradient_steps}.")
+        if gradient_steps is not None and gradient_steps < 1:
+            raise ValueError(
+                f"gradient_steps must be a positive integer (or None for the default "
+                f"schedule), got {gradient_steps}."
+            )
+        if max_epochs is not None:
+            if gradient_steps is not None:
+                raise ValueError(
+                    f"max_epochs sets the steps of a round from |D|, and gradient_steps="
+                    f"{gradient_steps} fixes them: pass one of the two."
+                )
+            if not max_epochs > 0:
+                raise ValueError(f"max_epochs must be a positive number, got {max_epochs}.")
         self.gradient_steps = gradient_steps
+        self.max_epochs = max_epochs
+
+    def steps_for(self, n_samples: int) -> int:
+        """The gradient steps a round takes on a dataset of ``n_samples`` samples."""
+        if self.gradient_steps is not None:
+            return self.gradient_steps
+        epochs = self.AUTO_EPOCHS if self.max_epochs is None else self.max_epochs
+        fewest, most = self.AUTO_STEPS
+        return min(most, max(fewest, math.ceil(epochs * n_samples / self.batch_size)))
 
     def update(
         self, dataset: AggregatedDataset, new_indices: np.ndarray, round_number: int
     ) -> dict[str, float]:
-        """Continue training on all of D for ``gradient_steps`` steps."""
+        """Continue training on all of D for :meth:`steps_for` ``(|D|)`` steps."""
         pool = np.arange(len(dataset))
-        return {"train_loss": self._gradient_steps(dataset, pool, self.gradient_steps)}
+        steps = self.steps_for(len(dataset))
+        loss = self._gradient_steps(dataset, pool, steps)
+        return {"train_loss": loss, "gradient_steps": float(steps)}
 
     def hyperparameters(self) -> dict[str, Any]:
         """The constructor arguments."""
-        return {**super().hyperparameters(), "gradient_steps": self.gradient_steps}
+        return {
+            **super().hyperparameters(),
+            "gradient_steps": self.gradient_steps,
+            "max_epochs": self.max_epochs,
+        }
 
 
 class FollowTheLeader(OnlineLearner):
@@ -112,19 +166,21 @@ class FTRL(WarmStartFTL):
 
     Args:
         reg: Strength of the quadratic regulariser.
-        gradient_steps: Gradient steps per round.
+        gradient_steps: Gradient steps per round (``None``: :class:`WarmStartFTL`'s schedule).
         batch_size: Minibatch size.
         max_grad_norm: Gradient clipping.
+        max_epochs: Passes over D of that schedule; only without ``gradient_steps``.
     """
 
     def __init__(
         self,
         reg: float = 1e-2,
-        gradient_steps: int = 1000,
+        gradient_steps: int | None = None,
         batch_size: int = 64,
         max_grad_norm: float | None = 10.0,
+        max_epochs: float | None = None,
     ) -> None:
-        super().__init__(gradient_steps, batch_size, max_grad_norm)
+        super().__init__(gradient_steps, batch_size, max_grad_norm, max_epochs)
         if reg < 0:
             raise ValueError(f"reg must be non-negative, got {reg}.")
         self.reg = reg
@@ -150,8 +206,9 @@ class FTRL(WarmStartFTL):
             return scale * functools.reduce(operator.add, distances)
 
         pool = np.arange(len(dataset))
-        loss = self._gradient_steps(dataset, pool, self.gradient_steps, penalty)
-        return {"train_loss": loss}
+        steps = self.steps_for(len(dataset))
+        loss = self._gradient_steps(dataset, pool, steps, penalty)
+        return {"train_loss": loss, "gradient_steps": float(steps)}
 
     def hyperparameters(self) -> dict[str, Any]:
         """The constructor arguments."""

@@ -1,0 +1,155 @@
+"""Inference machines (reference §4.2): the graph, the messages, DAgger and back-propagation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from scipy.spatial import cKDTree
+
+from dagger_gym.structured import (
+    Graph,
+    GraphTensors,
+    InferenceMachine,
+    evaluate,
+    input_size,
+    make_classifier,
+    scores,
+    train_backprop,
+    train_dagger,
+)
+
+
+def _path_graph() -> Graph:
+    # 0 - 1 - 2, features of width 1
+    return Graph(
+        np.zeros((3, 1), np.float32),
+        src=[0, 1, 1, 2],
+        dst=[1, 0, 2, 1],
+        n_classes=2,
+        labels=[0, 1, 1],
+    )
+
+
+def test_every_edge_knows_its_reverse_and_a_one_way_edge_is_refused():
+    graph = _path_graph()
+    assert np.array_equal(graph.src[graph.reverse], graph.dst)
+    assert np.array_equal(graph.dst[graph.reverse], graph.src)
+    with pytest.raises(ValueError, match="has no reverse"):
+        Graph(np.zeros((2, 1)), src=[0], dst=[1], n_classes=2)
+    with pytest.raises(ValueError, match="self-loops"):
+        Graph(np.zeros((2, 1)), src=[0, 1, 1], dst=[1, 0, 1], n_classes=2)
+    with pytest.raises(ValueError, match="labels must be 3 classes"):
+        Graph(np.zeros((3, 1)), src=[], dst=[], n_classes=2, labels=[0, 2, 1])
+
+
+def test_a_neighbour_list_becomes_a_symmetric_graph_without_duplicates():
+    neighbours = np.array([[1, 2], [0, 0], [1, -1]])
+    graph = Graph.from_neighbours(np.zeros((3, 2)), neighbours, n_classes=2)
+    pairs = set(zip(graph.src.tolist(), graph.dst.tolist(), strict=True))
+    assert pairs == {(0, 1), (1, 0), (0, 2), (2, 0), (1, 2), (2, 1)}
+    assert graph.n_edges == 6
+
+
+def test_a_chain_types_its_edges_by_direction():
+    graph = Graph.chain(np.zeros((4, 1)), n_classes=2)
+    from_left = graph.edge_types == 0
+    assert np.all(graph.dst[from_left] == graph.src[from_left] + 1)
+    assert np.all(graph.dst[~from_left] == graph.src[~from_left] - 1)
+    assert graph.degree().tolist() == [[0, 1], [1, 1], [1, 1], [1, 0]]
+
+
+class _Echo(torch.nn.Module):
+    """Scores = log of the aggregated messages: h passes on what it was told."""
+
+    def action_scores(self, rows: torch.Tensor) -> torch.Tensor:
+        return torch.log(rows[:, 1:].clamp_min(1e-9))
+
+
+def test_a_bp_message_leaves_out_what_the_receiver_said():
+    graph = _path_graph()
+    machine = InferenceMachine(_Echo(), n_classes=2, messages="bp", n_passes=1)
+    g = GraphTensors.of(graph)
+    messages = torch.tensor([[1.0, 0.0], [0.0, 1.0], [0.2, 0.8], [0.6, 0.4]])
+    edge_rows = machine.edge_rows(g, messages)[:, 1:]
+    # Edge 1 -> 0 aggregates what 1 heard from 2 only (edge 3: [0.6, 0.4]), not from 0.
+    assert torch.allclose(edge_rows[1], torch.tensor([0.6, 0.4]))
+    # Edge 1 -> 2 aggregates what 1 heard from 0 only (edge 0: [1, 0]).
+    assert torch.allclose(edge_rows[2], torch.tensor([1.0, 0.0]))
+    # Node 0's only neighbour is the receiver: nothing else to say, so uniform.
+    assert torch.allclose(edge_rows[0], torch.tensor([0.5, 0.5]))
+    node_rows = machine.node_rows(g, messages)[:, 1:]
+    assert torch.allclose(node_rows[1], torch.tensor([0.8, 0.2]))  # mean of [1, 0] and [0.6, 0.4]
+
+
+def test_ideal_inputs_carry_the_truth_of_the_neighbours():
+    graph = _path_graph()
+    machine = InferenceMachine(_Echo(), n_classes=2, messages="mean_field")
+    inputs = machine.met_inputs(graph, "ideal", None, np.random.default_rng(0))
+    assert len(inputs) == 1  # h_0 returns the truth: the messages never change
+    assert inputs[0].rows[:, 1:].tolist() == [[0, 1], [0.5, 0.5], [0, 1]]
+    assert inputs[0].targets.tolist() == [0, 1, 1]
+
+
+def _blobs(rng: np.random.Generator, n: int = 600, noise: float = 1.0) -> Graph:
+    """Points in labelled regions; features are the label one-hot plus heavy noise."""
+    points = rng.uniform(size=(n, 2))
+    labels = (np.floor(points[:, 0] * 3) + 3 * np.floor(points[:, 1] * 2)).astype(int) % 3
+    features = np.eye(3)[labels] + rng.normal(scale=noise, size=(n, 3))
+    _, neighbours = cKDTree(points).query(points, 7)
+    return Graph.from_neighbours(features.astype(np.float32), neighbours[:, 1:], 3, labels)
+
+
+@pytest.fixture(scope="module")
+def blobs():
+    rng = np.random.default_rng(0)
+    return [_blobs(rng) for _ in range(4)], [_blobs(rng)], [_blobs(rng) for _ in range(2)]
+
+
+def _no_context_accuracy(train, test):
+    x = np.concatenate([g.features for g in train])
+    y = np.concatenate([g.labels for g in train])
+    means = np.stack([x[y == k].mean(axis=0) for k in range(3)])
+    predicted = [np.argmin(((g.features[:, None] - means) ** 2).sum(-1), axis=1) for g in test]
+    return scores(predicted, [g.labels for g in test], 3)["accuracy"]
+
+
+@pytest.mark.parametrize("messages", ["bp", "mean_field"])
+def test_dagger_trains_a_machine_that_uses_its_neighbours(blobs, messages):
+    train, val, test = blobs
+    machine = InferenceMachine(
+        make_classifier("linear", input_size(3, 3), 3), n_classes=3, messages=messages
+    )
+    result = train_dagger(machine, train, val, n_iterations=4, rows_per_pass=800)
+    assert [row["iteration"] for row in result.history] == [1, 2, 3, 4]
+    assert result.history[-1]["rows"] > result.history[0]["rows"]  # D aggregates
+    accuracy = evaluate(machine, test)["accuracy"]
+    assert accuracy > _no_context_accuracy(train, test) + 0.1
+    assert result.best["val_macro_f1"] == max(r["val_macro_f1"] for r in result.history)
+
+
+def test_back_propagation_lowers_the_loss_of_the_unrolled_passes(blobs):
+    train, val, _ = blobs
+    machine = InferenceMachine(make_classifier("mlp", input_size(3, 3), 3), n_classes=3)
+    result = train_backprop(machine, train, val, n_steps=40, eval_every=20)
+    assert [row["step"] for row in result.history] == [0, 20, 40]
+    assert result.history[-1]["train_loss"] < result.history[1]["train_loss"]
+    assert result.best["val_accuracy"] >= result.history[0]["val_accuracy"]
+
+
+def test_macro_f1_weighs_a_rare_class_as_much_as_a_common_one():
+    truth = np.array([0] * 98 + [1, 1])
+    predicted = np.zeros(100, np.int64)  # never the rare class
+    result = scores(predicted, truth, 2)
+    assert result["accuracy"] == pytest.approx(0.98)
+    assert result["macro_f1"] == pytest.approx((2 * 98 / (98 + 100) + 0.0) / 2)
+    assert result["micro_f1"] == result["accuracy"]
+
+
+def test_graphs_that_do_not_fit_the_machine_are_refused(blobs):
+    train, val, _ = blobs
+    machine = InferenceMachine(make_classifier("linear", input_size(3, 4), 4), n_classes=4)
+    with pytest.raises(ValueError, match="the machine has 4"):
+        train_dagger(machine, train, val)
+    with pytest.raises(ValueError, match="val_graphs is empty"):
+        train_dagger(InferenceMachine(make_classifier("linear", 6, 3), 3), train, [])

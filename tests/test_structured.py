@@ -153,3 +153,13 @@ def test_graphs_that_do_not_fit_the_machine_are_refused(blobs):
         train_dagger(machine, train, val)
     with pytest.raises(ValueError, match="val_graphs is empty"):
         train_dagger(InferenceMachine(make_classifier("linear", 6, 3), 3), train, [])
+
+
+def test_a_union_of_graphs_infers_each_as_it_would_alone(blobs):
+    train, val, _ = blobs
+    machine = InferenceMachine(make_classifier("mlp", input_size(3, 3), 3), n_classes=3)
+    union, offsets = Graph.union([val[0], train[0]])
+    together = machine.predict(union)
+    assert np.array_equal(together[: offsets[1]], machine.predict(val[0]))
+    assert np.array_equal(together[offsets[1] :], machine.predict(train[0]))
+    assert union.n_edges == val[0].n_edges + train[0].n_edges

@@ -112,6 +112,39 @@ class Graph:
         )
 
     @classmethod
+    def union(cls, graphs: list[Graph]) -> tuple[Graph, np.ndarray]:
+        """The graphs side by side as one (no edge between them), and where each one starts.
+
+        Inference on the union gives every graph the marginals it gets alone (messages never
+        cross), in one batched pass instead of one per graph: a fold of 700 short words runs
+        as one graph.
+
+        Returns:
+            The union, and ``(len(graphs) + 1,)`` node offsets: graph k's nodes are
+            ``offsets[k]:offsets[k + 1]``.
+        """
+        if not graphs:
+            raise ValueError("union needs at least one graph.")
+        first = graphs[0]
+        for g in graphs:
+            if (g.n_classes, g.n_edge_types) != (first.n_classes, first.n_edge_types):
+                raise ValueError("graphs of a union must share n_classes and n_edge_types.")
+        offsets = np.cumsum([0] + [g.n_nodes for g in graphs]).astype(np.int64)
+        labelled = all(g.labels is not None for g in graphs)
+        union = cls(
+            np.concatenate([g.features for g in graphs]),
+            np.concatenate([g.src + o for g, o in zip(graphs, offsets, strict=False)]),
+            np.concatenate([g.dst + o for g, o in zip(graphs, offsets, strict=False)]),
+            first.n_classes,
+            np.concatenate([g.labels for g in graphs if g.labels is not None])
+            if labelled
+            else None,
+            np.concatenate([g.edge_types for g in graphs]),
+            first.n_edge_types,
+        )
+        return union, offsets
+
+    @classmethod
     def from_neighbours(
         cls,
         features: np.ndarray,

@@ -10,6 +10,8 @@ and DAgger (Algorithm 4.2) trains that classifier on the inputs its own inferenc
 - :mod:`~dagger_gym.structured.classifiers`: the logistic linear classifier and an MLP.
 - :mod:`~dagger_gym.structured.training`: DAgger, back-propagation through the passes, and
   back-propagation from DAgger's solution.
+- :mod:`~dagger_gym.structured.crf`: the baseline, a pairwise CRF trained by pseudo-likelihood
+  with loopy-BP inference.
 - :mod:`~dagger_gym.structured.metrics`: accuracy, macro-F1, micro-F1 (Table 1's scores).
 """
 
@@ -21,6 +23,7 @@ from dagger_gym.structured.classifiers import (
     default_learner,
     make_classifier,
 )
+from dagger_gym.structured.crf import CRF_METHODS, PairwiseCRF
 from dagger_gym.structured.graph import Graph
 from dagger_gym.structured.inference import (
     MESSAGES,
@@ -34,12 +37,14 @@ from dagger_gym.structured.training import TrainingResult, evaluate, train_backp
 
 __all__ = [
     "CLASSIFIERS",
+    "CRF_METHODS",
     "MESSAGES",
     "Graph",
     "GraphTensors",
     "InferenceMachine",
     "Inputs",
     "MLPClassifier",
+    "PairwiseCRF",
     "TrainingResult",
     "confusion",
     "default_learner",

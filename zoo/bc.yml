@@ -181,3 +181,18 @@ DaggerGym/QuadrotorWaypoints-v0:
   learning_rate: 0.001
   learner_kwargs: {gradient_steps: 2000, batch_size: 64}
   n_eval_episodes: 10
+
+# Point clouds (reference Table 1, §4.2): an episode is inference on one scene, 3 passes over its
+# 2,000 points; the expert labels every pass, so the logistic classifier only ever sees true
+# neighbour labels (supervised). The batched machines: benchmarks/table1_pointcloud.py.
+DaggerGym/PointCloud-v0:
+  policy: LinearPolicy
+  policy_kwargs: {loss: logistic, l2: 1.0e-4}
+  learner: convex_ftl
+  learner_kwargs: {max_iter: 60, chunk_size: 65536}
+  env_kwargs: {split: train}
+  eval_env_kwargs: {split: val}
+  steps_per_round: 6000        # one scene: 3 passes over 2,000 points
+  n_timesteps: 48000           # 8 rounds
+  n_eval_episodes: 2
+  n_eval_envs: 1

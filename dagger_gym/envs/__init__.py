@@ -26,6 +26,7 @@ FAMILIES = (
     "kart",
     "mdp",
     "platformer",
+    "pointcloud",
     "quadrotor",
 )
 """The task families, in registration order."""

@@ -17,13 +17,19 @@ Training maximises the pseudo-likelihood (Besag, 1975): the log-probability of e
 label given its neighbours' *true* labels, a softmax over the node's classes, so the objective is
 exact, convex and one matrix product per evaluation (the neighbours' labels are counted per edge
 type and class). Its mean over the training nodes plus ``l2 / 2 * ||params||^2`` is minimised by
-L-BFGS (strong-Wolfe line search), full batch over all the training graphs. ``method="bp"`` then
-refines it by approximate maximum likelihood, as Table 1's CRF was trained: the gradient is the
-empirical minus the expected sufficient statistics under loopy BP's node and pairwise beliefs,
-the value the Bethe approximation of ``-log p(y | x)`` (exact on a tree). The two agree only
-where BP converges: on large loopy graphs with strong couplings it may not within
-``n_iterations``, and the line search then stops near the pseudo-likelihood solution (measured:
-no change on 10^5 kNN nodes after 90 s, +4 points of accuracy on the tests' small blobs).
+L-BFGS (strong-Wolfe line search), full batch over all the training graphs. Pseudo-likelihood
+conditions on neighbours that are always right, so where labels are spatially coherent (a
+point's neighbours nearly always share its class) it puts the weight on the couplings and little
+on the features, and BP, which starts from no labels, can lock whole regions into one class
+(measured on the point clouds: 0.42 test accuracy against 0.46 for its own unary part).
+
+``method="bp"`` is how Table 1's CRF was trained (Kumar et al. 2005 found BP-based learning
+better than pseudo-likelihood for such fields): the unary part is first fitted alone (a logistic
+regression, the couplings held at zero, L-BFGS), then all the parameters by approximate maximum
+likelihood, ``bp_steps`` Adam steps on the gradient of ``-log p(y | x)`` with loopy BP's node and
+pairwise beliefs in place of the exact marginals (empirical minus expected sufficient
+statistics; exact on a tree). Adam, not L-BFGS: where BP has not converged the beliefs' gradient
+is not the gradient of the Bethe value, and a line search stalls on the mismatch.
 
 Inference is loopy belief propagation: sum-product in log space, one message per directed edge
 (an ``(n_edges, C)`` tensor), all updated at once from the previous ones (a synchronous,
@@ -239,18 +245,22 @@ class PairwiseCRF:
         method: Method = "pseudo_likelihood",
         n_iterations: int = 10,
         damping: float = 0.5,
+        bp_steps: int = 30,
+        bp_learning_rate: float = 0.05,
     ) -> dict[str, float]:
-        """Fit the parameters on labelled graphs (full batch L-BFGS, module docstring).
+        """Fit the parameters on labelled graphs (module docstring).
 
         Starts from the current parameters (zero at construction), so a second call goes on.
 
         Args:
             graphs: The training graphs, each with labels.
             max_iter: L-BFGS iterations at most (for each stage with ``method="bp"``).
-            method: ``"pseudo_likelihood"``, or ``"bp"``: pseudo-likelihood, then approximate
-                maximum likelihood with loopy BP's beliefs.
+            method: ``"pseudo_likelihood"``, or ``"bp"``: the unary part alone, then
+                approximate maximum likelihood with loopy BP's beliefs.
             n_iterations: BP iterations per gradient (``method="bp"`` only).
             damping: BP damping (``method="bp"`` only).
+            bp_steps: Adam steps of the approximate maximum likelihood (``method="bp"``).
+            bp_learning_rate: Their step size.
 
         Returns:
             ``objective`` (the final value of the objective minimised), ``iterations``
@@ -271,12 +281,20 @@ class PairwiseCRF:
             self._check(graph, labelled=True)
         if self.reverse_types is None:  # no edges at all
             self._set_reverse_types(tuple(range(self.n_edge_types)))
+        if bp_steps < 1 or not bp_learning_rate > 0:
+            raise ValueError(
+                f"bp_steps must be at least 1 and bp_learning_rate positive, got {bp_steps} "
+                f"and {bp_learning_rate}."
+            )
         start = time.perf_counter()
-        objective, iterations = self._minimise(self._pseudo_likelihood(graphs), max_iter)
-        if method == "bp":
+        if method == "pseudo_likelihood":
+            objective, iterations = self._minimise(self._pseudo_likelihood(graphs), max_iter)
+        else:
+            unary = self._pseudo_likelihood(graphs, couplings=False)
+            _, iterations = self._minimise(unary, max_iter, [self.weight, self.bias])
             bp = self._bethe_likelihood(graphs, n_iterations, damping)
-            objective, more = self._minimise(bp, max_iter)
-            iterations += more
+            objective = self._descend(bp, bp_steps, bp_learning_rate)
+            iterations += bp_steps
         seconds, nodes = time.perf_counter() - start, sum(g.n_nodes for g in graphs)
         return {
             "objective": objective,
@@ -288,8 +306,10 @@ class PairwiseCRF:
     def _penalty(self) -> torch.Tensor:
         return self.l2 / 2 * torch.stack([p.square().sum() for p in self._params()]).sum()
 
-    def _minimise(self, closure_of: _Closure, max_iter: int) -> tuple[float, int]:
-        params = self._params()
+    def _minimise(
+        self, closure_of: _Closure, max_iter: int, params: list[torch.Tensor] | None = None
+    ) -> tuple[float, int]:
+        params = self._params() if params is None else params
         for p in params:
             p.requires_grad_(True)
         optimiser = torch.optim.LBFGS(
@@ -309,8 +329,28 @@ class PairwiseCRF:
                 p.requires_grad_(False).grad = None
         return objective, int(optimiser.state[params[0]].get("n_iter", 0))
 
-    def _pseudo_likelihood(self, graphs: Sequence[Graph]) -> _Closure:
-        """The mean negative log pseudo-likelihood (plus the penalty) as an L-BFGS closure."""
+    def _descend(self, closure_of: _Closure, steps: int, learning_rate: float) -> float:
+        """``steps`` Adam steps on every parameter; the objective after the last."""
+        params = self._params()
+        for p in params:
+            p.requires_grad_(True)
+        optimiser = torch.optim.Adam(params, lr=learning_rate)
+        try:
+            for _ in range(steps):
+                optimiser.zero_grad()
+                closure_of()
+                optimiser.step()
+        finally:
+            for p in params:
+                p.requires_grad_(False).grad = None
+        with torch.no_grad():
+            return float(closure_of(backward=False))
+
+    def _pseudo_likelihood(self, graphs: Sequence[Graph], couplings: bool = True) -> _Closure:
+        """The mean negative log pseudo-likelihood (plus the penalty) as an L-BFGS closure.
+
+        ``couplings=False`` leaves the pairwise term out: the unary part's logistic regression.
+        """
         c, t_c = self.n_classes, self.n_edge_types * self.n_classes
         features = torch.from_numpy(np.concatenate([g.features for g in graphs])).double()
         labels = torch.from_numpy(np.concatenate([_labels(g) for g in graphs]))
@@ -323,7 +363,8 @@ class PairwiseCRF:
 
         def objective(backward: bool = True) -> torch.Tensor:
             scores = torch.addmm(self.bias, features, self.weight.T)
-            scores = scores + counts @ self.pairwise().reshape(t_c, c)
+            if couplings:
+                scores = scores + counts @ self.pairwise().reshape(t_c, c)
             loss = F.cross_entropy(scores, labels) + self._penalty()
             if backward:
                 loss.backward()

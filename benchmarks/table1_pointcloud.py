@@ -1,0 +1,208 @@
+"""The reference's Table 1 (3D point clouds): inference machines against a CRF and no context.
+
+Reference §4.2 (Ross, Munoz, Hebert & Bagnell, CVPR 2011), on the synthetic lidar scans of
+``DaggerGym/PointCloud-v0`` (:mod:`dagger_gym.envs.pointcloud`; the real VMR-Oakland data are
+not available here). For each seed, disjoint scenes of the train, val and test splits (scene
+``seed * n + i`` of each), ``--points`` lidar returns each, a ``--k``-nearest-neighbour graph,
+and these methods, each with the logistic linear classifier and with an MLP:
+
+| row | what is trained | how |
+| --- | --- | --- |
+| no context | the classifier on the features alone | the same learner, no edges |
+| CRF | a pairwise CRF, loopy-BP inference | approximate ML with BP (``PairwiseCRF``, "bp") |
+| BPIM-D | BP-style messages, ``--passes`` passes | DAgger, Algorithm 4.2 (exact FTL / warm FTL) |
+| BPIM-B | the same machine | back-propagation through the unrolled passes |
+| BPIM-DB | the same machine | back-propagation started from BPIM-D's classifier |
+| MFIM | mean-field messages | DAgger |
+
+(The CRF has no classifier to swap: its row is the same in both blocks.) Every trained method
+keeps its best iteration (or step) on the validation scenes by macro-F1. Printed: accuracy,
+macro-F1 (the mean of the five classes' F1: wires and poles count as much as the ground) and
+micro-F1 on the test scenes, as mean and 95% interval over the seeds; micro-F1 is the mean over
+test scenes of each scene's pooled micro-F1 (pooled over all test points it equals the
+accuracy, one label per point). Then the reference's ordering, checked row by row, and the
+reference's own numbers beside.
+
+    python benchmarks/table1_pointcloud.py [--seeds 3] [--points 10000] [--train-scenes 6]
+        [--val-scenes 2] [--test-scenes 4] [--iterations 6] [--bp-steps 150]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+from seeds import interval  # benchmarks/ is on the path
+
+from dagger_gym.envs.pointcloud.scene import CLASSES
+from dagger_gym.envs.pointcloud.scenes import split_graphs
+from dagger_gym.learners import ConvexFTL, WarmStartFTL
+from dagger_gym.structured import (
+    Graph,
+    InferenceMachine,
+    PairwiseCRF,
+    input_size,
+    make_classifier,
+    scores,
+    train_backprop,
+    train_dagger,
+)
+
+C = len(CLASSES)
+REFERENCE = {
+    "BPIM-D": (0.9795, 0.8206, 0.9799),
+    "BPIM-B": (0.9728, 0.6504, 0.9706),
+    "BPIM-DB": (0.9807, 0.8305, 0.9811),
+    "MFIM": (0.9807, 0.8355, 0.9811),
+    "CRF": (0.9750, 0.8067, 0.9751),
+}
+"""Table 1's 3D point-cloud columns (accuracy, macro-F1, micro-F1) on VMR-Oakland."""
+METHODS = ("no context", "CRF", "BPIM-D", "BPIM-B", "BPIM-DB", "MFIM")
+COLUMNS = ("accuracy", "macro_f1", "micro_f1")
+
+
+def test_scores(predict, graphs: list[Graph]) -> tuple[float, float, float]:
+    """Accuracy and macro-F1 pooled over the test points; micro-F1 averaged over scenes."""
+    result = scores([predict(g) for g in graphs], [g.labels for g in graphs], C)
+    return result["accuracy"], result["macro_f1"], result["graph_micro_f1"]
+
+
+def without_edges(graph: Graph) -> Graph:
+    empty = np.zeros(0, np.int64)
+    return Graph(graph.features, empty, empty, C, graph.labels)
+
+
+def learner_for(kind: str):
+    if kind == "linear":
+        return ConvexFTL(max_iter=60, chunk_size=65536)
+    return WarmStartFTL(batch_size=256)
+
+
+def machine(kind: str, messages: str, width: int, seed: int, passes: int) -> InferenceMachine:
+    classifier = make_classifier(kind, input_size(width, C), C, seed=seed)
+    return InferenceMachine(classifier, C, 1, messages, n_passes=passes)
+
+
+def one_seed(seed: int, args: argparse.Namespace) -> dict[str, dict[str, tuple]]:
+    tic = time.perf_counter()
+    train = split_graphs(
+        "train", args.train_scenes, args.points, args.k, first=seed * args.train_scenes
+    )
+    val = split_graphs("val", args.val_scenes, args.points, args.k, first=seed * args.val_scenes)
+    test = split_graphs(
+        "test", args.test_scenes, args.points, args.k, first=seed * args.test_scenes
+    )
+    width = train[0].features.shape[1]
+    print(f"seed {seed}: scenes made in {time.perf_counter() - tic:.0f} s", flush=True)
+    crf = PairwiseCRF(width, C)
+    crf.fit(train, method="bp")
+    crf_row = test_scores(crf.predict, test)
+    out: dict[str, dict[str, tuple]] = {}
+    for kind in args.classifiers:
+        rows: dict[str, tuple] = {"CRF": crf_row}
+        timings: list[str] = []
+
+        def timed(
+            name: str, row: tuple, start: float, rows: dict = rows, timings: list = timings
+        ) -> None:
+            rows[name] = row
+            timings.append(f"{name} {time.perf_counter() - start:.0f} s")
+
+        start = time.perf_counter()
+        plain = machine(kind, "mean_field", width, seed, passes=1)
+        bare = [without_edges(g) for g in train]
+        train_dagger(
+            plain,
+            bare,
+            [without_edges(g) for g in val],
+            1 if kind == "linear" else 3,
+            learner_for(kind),
+            args.rows_per_pass,
+            seed=seed,
+        )
+        timed("no context", test_scores(plain.predict, [without_edges(g) for g in test]), start)
+        start = time.perf_counter()
+        bp = machine(kind, "bp", width, seed, args.passes)
+        train_dagger(
+            bp, train, val, args.iterations, learner_for(kind), args.rows_per_pass, seed=seed
+        )
+        timed("BPIM-D", test_scores(bp.predict, test), start)
+        start = time.perf_counter()
+        train_backprop(bp, train, val, args.bp_steps, args.bp_lr, args.bp_steps // 5, seed=seed)
+        timed("BPIM-DB", test_scores(bp.predict, test), start)
+        start = time.perf_counter()
+        scratch = machine(kind, "bp", width, seed, args.passes)
+        train_backprop(
+            scratch, train, val, args.bp_steps, args.bp_lr, args.bp_steps // 5, seed=seed
+        )
+        timed("BPIM-B", test_scores(scratch.predict, test), start)
+        start = time.perf_counter()
+        mf = machine(kind, "mean_field", width, seed, args.passes)
+        train_dagger(
+            mf, train, val, args.iterations, learner_for(kind), args.rows_per_pass, seed=seed
+        )
+        timed("MFIM", test_scores(mf.predict, test), start)
+        print(f"  {kind}: " + ", ".join(timings), flush=True)
+        out[kind] = rows
+    return out
+
+
+def report(results: list[dict[str, dict[str, tuple]]], args: argparse.Namespace) -> None:
+    print(
+        f"\nTable 1, synthetic 3D point clouds: {len(results)} seeds x {args.test_scenes} test "
+        f"scenes of {args.points} points (k={args.k}, {args.passes} passes, "
+        f"{args.iterations} DAgger iterations); mean +- 95% interval"
+    )
+    header = "".join(f"{c:>20}" for c in COLUMNS)
+    for kind in args.classifiers:
+        print(f"\n{kind} classifier{'':<10}{header}{'reference (A / macro / micro)':>34}")
+        means = {}
+        for method in METHODS:
+            values = np.array([seed_rows[kind][method] for seed_rows in results])
+            mean, half = interval(values)
+            means[method] = mean
+            cells = "".join(f"{m:>13.4f} +-{h:.3f}" for m, h in zip(mean, half, strict=True))
+            ref = REFERENCE.get(method)
+            ref_cells = " / ".join(f"{v:.4f}" for v in ref) if ref else "-"
+            print(f"  {method:<24}{cells}{ref_cells:>34}")
+        checks = [
+            (
+                "every inference machine above no context (macro-F1)",
+                all(
+                    means[m][1] > means["no context"][1]
+                    for m in ("BPIM-D", "BPIM-B", "BPIM-DB", "MFIM")
+                ),
+            ),
+            ("BPIM-D's macro-F1 above BPIM-B's", means["BPIM-D"][1] > means["BPIM-B"][1]),
+            ("BPIM-DB at least BPIM-D (macro-F1)", means["BPIM-DB"][1] >= means["BPIM-D"][1]),
+        ]
+        for text, holds in checks:
+            print(f"  the reference's ordering: {text}: {'holds' if holds else 'does NOT hold'}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--points", type=int, default=10_000)
+    parser.add_argument("--k", type=int, default=8)
+    parser.add_argument("--train-scenes", type=int, default=6)
+    parser.add_argument("--val-scenes", type=int, default=2)
+    parser.add_argument("--test-scenes", type=int, default=4)
+    parser.add_argument("--passes", type=int, default=3)
+    parser.add_argument("--iterations", type=int, default=6)
+    parser.add_argument("--rows-per-pass", type=int, default=2000)
+    parser.add_argument("--bp-steps", type=int, default=150)
+    parser.add_argument("--bp-lr", type=float, default=1e-2)
+    parser.add_argument("--classifiers", nargs="+", default=["linear", "mlp"])
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    tic = time.perf_counter()
+    results = [one_seed(seed, args) for seed in range(args.seeds)]
+    report(results, args)
+    print(f"\n{time.perf_counter() - tic:.0f} s in all")
+
+
+if __name__ == "__main__":
+    main()

@@ -23,14 +23,18 @@ test scenes of each scene's pooled micro-F1 (pooled over all test points it equa
 accuracy, one label per point). Then the reference's ordering, checked row by row, and the
 reference's own numbers beside.
 
-    python benchmarks/table1_pointcloud.py [--seeds 3] [--points 10000] [--train-scenes 6]
-        [--val-scenes 2] [--test-scenes 4] [--iterations 6] [--bp-steps 150]
+Seeds run in ``--workers`` processes (default 2, one per core of the 2-core machine the
+30-minute budget is for), one torch thread each.
+
+    python benchmarks/table1_pointcloud.py [--seeds 3] [--workers 2] [--points 10000]
+        [--train-scenes 6] [--val-scenes 2] [--test-scenes 4] [--iterations 5] [--bp-steps 100]
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import torch
@@ -182,6 +186,10 @@ def report(results: list[dict[str, dict[str, tuple]]], args: argparse.Namespace)
             print(f"  the reference's ordering: {text}: {'holds' if holds else 'does NOT hold'}")
 
 
+def _one_thread() -> None:
+    torch.set_num_threads(1)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
@@ -191,15 +199,20 @@ def main() -> None:
     parser.add_argument("--val-scenes", type=int, default=2)
     parser.add_argument("--test-scenes", type=int, default=4)
     parser.add_argument("--passes", type=int, default=3)
-    parser.add_argument("--iterations", type=int, default=6)
+    parser.add_argument("--iterations", type=int, default=5)
     parser.add_argument("--rows-per-pass", type=int, default=2000)
-    parser.add_argument("--bp-steps", type=int, default=150)
+    parser.add_argument("--bp-steps", type=int, default=100)
     parser.add_argument("--bp-lr", type=float, default=1e-2)
     parser.add_argument("--classifiers", nargs="+", default=["linear", "mlp"])
+    parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
     torch.set_num_threads(1)
     tic = time.perf_counter()
-    results = [one_seed(seed, args) for seed in range(args.seeds)]
+    if args.workers > 1 and args.seeds > 1:
+        with ProcessPoolExecutor(min(args.workers, args.seeds), initializer=_one_thread) as pool:
+            results = list(pool.map(one_seed, range(args.seeds), [args] * args.seeds))
+    else:
+        results = [one_seed(seed, args) for seed in range(args.seeds)]
     report(results, args)
     print(f"\n{time.perf_counter() - tic:.0f} s in all")
 

@@ -53,7 +53,8 @@ def worker(points: int, repeats: int) -> None:
 
     from dagger_gym.envs.pointcloud.scenes import scene_graph
     from dagger_gym.learners import ConvexFTL
-    from dagger_gym.structured import InferenceMachine, input_size, make_classifier, train_dagger
+    from dagger_gym.structured import GraphSplits, InferenceMachine, input_size, make_classifier
+    from dagger_gym.trainers import StructuredDAgger
 
     torch.set_num_threads(1)
     floor = peak_mib()
@@ -74,11 +75,11 @@ def worker(points: int, repeats: int) -> None:
         out[f"pass_{messages}"] = statistics.median(times)
     machine = InferenceMachine(make_classifier("linear", width, 5), 5, messages="bp")
     tic = time.perf_counter()
-    result = train_dagger(
-        machine, [train], [val], n_iterations=2, learner=ConvexFTL(max_iter=20), rows_per_pass=None
-    )
+    graphs = GraphSplits([train], [val])
+    model = StructuredDAgger(machine, graphs, ConvexFTL(max_iter=20), rows_per_pass=None)
+    model.learn(2)
     out["train_seconds"] = time.perf_counter() - tic
-    out["rows"] = result.history[-1]["rows"]
+    out["rows"] = len(model.dataset)
     out["train_mib"] = peak_mib() - floor
     print(json.dumps(out))
 

@@ -32,12 +32,13 @@ from dagger_gym.envs.handwriting.corpus.ocr import OCRData
 from dagger_gym.learners import WarmStartFTL
 from dagger_gym.structured import (
     Graph,
+    GraphSplits,
     InferenceMachine,
     evaluate,
     input_size,
     make_classifier,
-    train_dagger,
 )
+from dagger_gym.trainers import StructuredDAgger
 
 N_CLASSES = 26
 SEQUENTIAL = {9: 0.845, 0: 0.857}
@@ -75,21 +76,20 @@ def run(data: OCRData, test_fold: int, args: argparse.Namespace) -> dict[str, fl
         machine = InferenceMachine(classifier, N_CLASSES, 2, messages, n_passes=passes)
         tic = time.perf_counter()
         learner = WarmStartFTL(gradient_steps=2000, batch_size=256)
-        result = train_dagger(
+        model = StructuredDAgger(
             machine,
-            [train],
-            [train],
-            n_iterations=args.iterations,  # no context: the same steps on the same rows
-            learner=learner,
+            GraphSplits([train], [train]),
+            learner,
             rows_per_pass=args.rows_per_pass,
             metric="accuracy",
             seed=args.seed,
         )
+        model.learn(args.iterations)  # no context: the same steps on the same rows
         accuracy = evaluate(machine, [test])["accuracy"]
         out[name] = accuracy
         print(
             f"  fold {test_fold} {name:<10} accuracy {accuracy:.3f} (best iteration "
-            f"{int(result.best['iteration'])}, {time.perf_counter() - tic:.0f} s)",
+            f"{model.best_round}, {time.perf_counter() - tic:.0f} s)",
             flush=True,
         )
     return out

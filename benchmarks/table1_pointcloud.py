@@ -45,14 +45,15 @@ from dagger_gym.envs.pointcloud.scenes import split_graphs
 from dagger_gym.learners import ConvexFTL, WarmStartFTL
 from dagger_gym.structured import (
     Graph,
+    GraphSplits,
     InferenceMachine,
     PairwiseCRF,
     input_size,
     make_classifier,
     scores,
     train_backprop,
-    train_dagger,
 )
+from dagger_gym.trainers import StructuredDAgger
 
 C = len(CLASSES)
 REFERENCE = {
@@ -82,6 +83,14 @@ def learner_for(kind: str):
     if kind == "linear":
         return ConvexFTL(max_iter=60, chunk_size=65536)
     return WarmStartFTL(batch_size=256)
+
+
+def dagger(
+    machine: InferenceMachine, graphs: GraphSplits, kind: str, seed: int, args: argparse.Namespace
+) -> StructuredDAgger:
+    """Algorithm 4.2 on the round loop, the best round kept by validation macro-F1."""
+    learner = learner_for(kind)
+    return StructuredDAgger(machine, graphs, learner, rows_per_pass=args.rows_per_pass, seed=seed)
 
 
 def machine(kind: str, messages: str, width: int, seed: int, passes: int) -> InferenceMachine:
@@ -117,21 +126,13 @@ def one_seed(seed: int, args: argparse.Namespace) -> dict[str, dict[str, tuple]]
         start = time.perf_counter()
         plain = machine(kind, "mean_field", width, seed, passes=1)
         bare = [without_edges(g) for g in train]
-        train_dagger(
-            plain,
-            bare,
-            [without_edges(g) for g in val],
-            1 if kind == "linear" else 3,
-            learner_for(kind),
-            args.rows_per_pass,
-            seed=seed,
+        dagger(plain, GraphSplits(bare, [without_edges(g) for g in val]), kind, seed, args).learn(
+            1 if kind == "linear" else 3
         )
         timed("no context", test_scores(plain.predict, [without_edges(g) for g in test]), start)
         start = time.perf_counter()
         bp = machine(kind, "bp", width, seed, args.passes)
-        train_dagger(
-            bp, train, val, args.iterations, learner_for(kind), args.rows_per_pass, seed=seed
-        )
+        dagger(bp, GraphSplits(train, val), kind, seed, args).learn(args.iterations)
         timed("BPIM-D", test_scores(bp.predict, test), start)
         start = time.perf_counter()
         train_backprop(bp, train, val, args.bp_steps, args.bp_lr, args.bp_steps // 5, seed=seed)
@@ -144,9 +145,7 @@ def one_seed(seed: int, args: argparse.Namespace) -> dict[str, dict[str, tuple]]
         timed("BPIM-B", test_scores(scratch.predict, test), start)
         start = time.perf_counter()
         mf = machine(kind, "mean_field", width, seed, args.passes)
-        train_dagger(
-            mf, train, val, args.iterations, learner_for(kind), args.rows_per_pass, seed=seed
-        )
+        dagger(mf, GraphSplits(train, val), kind, seed, args).learn(args.iterations)
         timed("MFIM", test_scores(mf.predict, test), start)
         print(f"  {kind}: " + ", ".join(timings), flush=True)
         out[kind] = rows

@@ -7,8 +7,10 @@ import pytest
 import torch
 from scipy.spatial import cKDTree
 
+from dagger_gym.data import DatasetError
 from dagger_gym.structured import (
     Graph,
+    GraphSplits,
     GraphTensors,
     InferenceMachine,
     evaluate,
@@ -16,8 +18,8 @@ from dagger_gym.structured import (
     make_classifier,
     scores,
     train_backprop,
-    train_dagger,
 )
+from dagger_gym.trainers import StructuredDAgger
 
 
 def _path_graph() -> Graph:
@@ -114,18 +116,65 @@ def _no_context_accuracy(train, test):
     return scores(predicted, [g.labels for g in test], 3)["accuracy"]
 
 
+def _linear_machine(messages="bp"):
+    return InferenceMachine(
+        make_classifier("linear", input_size(3, 3), 3), n_classes=3, messages=messages
+    )
+
+
 @pytest.mark.parametrize("messages", ["bp", "mean_field"])
 def test_dagger_trains_a_machine_that_uses_its_neighbours(blobs, messages):
     train, val, test = blobs
-    machine = InferenceMachine(
-        make_classifier("linear", input_size(3, 3), 3), n_classes=3, messages=messages
-    )
-    result = train_dagger(machine, train, val, n_iterations=4, rows_per_pass=800)
-    assert [row["iteration"] for row in result.history] == [1, 2, 3, 4]
-    assert result.history[-1]["rows"] > result.history[0]["rows"]  # D aggregates
+    machine = _linear_machine(messages)
+    model = StructuredDAgger(machine, GraphSplits(train, val), rows_per_pass=800, seed=0)
+    model.learn(4)  # Algorithm 4.2 with N = 4: one round per inference over the graphs
+    history = model.round_history
+    assert [row["round"] for row in history] == [1, 2, 3, 4]
+    assert np.array_equal(np.unique(model.dataset.rounds), [1, 2, 3, 4])  # D aggregates
+    assert len(model.dataset) == sum(row["rows"] for row in history)
     accuracy = evaluate(machine, test)["accuracy"]
     assert accuracy > _no_context_accuracy(train, test) + 0.1
-    assert result.best["val_macro_f1"] == max(r["val_macro_f1"] for r in result.history)
+    best = max(history, key=lambda row: row["eval_macro_f1"])
+    assert model.best_round == best["round"]
+    assert evaluate(machine, val)["macro_f1"] == pytest.approx(best["eval_macro_f1"])
+
+
+def test_the_first_round_meets_the_inputs_of_the_ideal_marginals(blobs):
+    train, val, _ = blobs
+    model = StructuredDAgger(_linear_machine(), GraphSplits(train, val), rows_per_pass=None)
+    model.learn(1)
+    first = model.dataset.observations[: train[0].n_nodes]
+    truth = np.eye(3)[train[0].labels]
+    neighbours = [truth[train[0].src[train[0].dst == i]].mean(axis=0) for i in range(5)]
+    assert np.allclose(first[:5, 3:], neighbours)  # each node hears its neighbours' truth
+
+
+def test_a_saved_run_resumes_where_it_stopped(blobs, tmp_path):
+    train, val, test = blobs
+    splits = GraphSplits(train, val)
+    model = StructuredDAgger(_linear_machine(), splits, rows_per_pass=300, seed=1)
+    model.checkpoint_dir = str(tmp_path)
+    model.learn(2)
+    resumed = StructuredDAgger.resume(tmp_path, env=splits)
+    assert resumed._round == 2 and len(resumed.dataset) == len(model.dataset)
+    assert np.array_equal(resumed.machine.predict(test[0]), model.machine.predict(test[0]))
+    resumed.learn(1)
+    assert resumed._round == 3 and resumed.round_history[-1]["round"] == 3
+    assert len(resumed.dataset) > len(model.dataset)
+
+
+def test_a_damaged_dataset_or_graphs_of_another_width_are_refused(blobs, tmp_path):
+    train, val, _ = blobs
+    model = StructuredDAgger(_linear_machine(), GraphSplits(train, val), rows_per_pass=100)
+    model.learn(1)
+    path = model.save_dataset(tmp_path / "d")
+    path.write_bytes(path.read_bytes()[:200])
+    with pytest.raises(DatasetError):
+        model.load_dataset(path)
+    assert len(model.dataset) > 0  # what was collected is still there
+    wide = InferenceMachine(make_classifier("linear", input_size(5, 3), 3), n_classes=3)
+    with pytest.raises(ValueError, match="inputs of width 6"):
+        StructuredDAgger(wide, GraphSplits(train, val))
 
 
 def test_back_propagation_lowers_the_loss_of_the_unrolled_passes(blobs):
@@ -150,9 +199,11 @@ def test_graphs_that_do_not_fit_the_machine_are_refused(blobs):
     train, val, _ = blobs
     machine = InferenceMachine(make_classifier("linear", input_size(3, 4), 4), n_classes=4)
     with pytest.raises(ValueError, match="the machine has 4"):
-        train_dagger(machine, train, val)
-    with pytest.raises(ValueError, match="val_graphs is empty"):
-        train_dagger(InferenceMachine(make_classifier("linear", 6, 3), 3), train, [])
+        StructuredDAgger(machine, GraphSplits(train, val))
+    with pytest.raises(ValueError, match="val is empty"):
+        StructuredDAgger(_linear_machine(), GraphSplits(train, []))
+    with pytest.raises(ValueError, match="metric must be one of"):
+        StructuredDAgger(_linear_machine(), GraphSplits(train, val), metric="f1")
 
 
 def test_a_union_of_graphs_infers_each_as_it_would_alone(blobs):

@@ -8,8 +8,9 @@ and DAgger (Algorithm 4.2) trains that classifier on the inputs its own inferenc
 - :mod:`~dagger_gym.structured.inference`: :class:`InferenceMachine` (BP-style or mean-field
   messages, batched passes in torch).
 - :mod:`~dagger_gym.structured.classifiers`: the logistic linear classifier and an MLP.
-- :mod:`~dagger_gym.structured.training`: DAgger, back-propagation through the passes, and
-  back-propagation from DAgger's solution.
+- :mod:`~dagger_gym.structured.training`: :class:`GraphSplits` (what DAgger trains on: the
+  trainer is :class:`dagger_gym.trainers.StructuredDAgger`, on the library's round loop),
+  back-propagation through the passes (from scratch, or from DAgger's solution).
 - :mod:`~dagger_gym.structured.crf`: the baseline, a pairwise CRF trained by pseudo-likelihood
   with loopy-BP inference.
 - :mod:`~dagger_gym.structured.metrics`: accuracy, macro-F1, micro-F1 (Table 1's scores).
@@ -33,13 +34,14 @@ from dagger_gym.structured.inference import (
     input_size,
 )
 from dagger_gym.structured.metrics import confusion, scores
-from dagger_gym.structured.training import TrainingResult, evaluate, train_backprop, train_dagger
+from dagger_gym.structured.training import GraphSplits, TrainingResult, evaluate, train_backprop
 
 __all__ = [
     "CLASSIFIERS",
     "CRF_METHODS",
     "MESSAGES",
     "Graph",
+    "GraphSplits",
     "GraphTensors",
     "InferenceMachine",
     "Inputs",
@@ -53,5 +55,4 @@ __all__ = [
     "make_classifier",
     "scores",
     "train_backprop",
-    "train_dagger",
 ]

@@ -119,6 +119,20 @@ class InferenceMachine:
         self.n_passes = int(n_passes)
         self.average = bool(average)
 
+    @property
+    def n_inputs(self) -> int:
+        """The classifier's input width (features plus one distribution per edge type)."""
+        space = getattr(self.classifier, "observation_space", None)
+        if space is not None and getattr(space, "shape", None):
+            return int(space.shape[0])
+        for module in self.classifier.modules():
+            if isinstance(module, nn.Linear):
+                return int(module.in_features)
+        raise TypeError(
+            f"cannot tell the input width of a {type(self.classifier).__name__}: give it an "
+            "observation_space or an nn.Linear first layer."
+        )
+
     # ------------------------------------------------------------------ the classifier
     def distribution(self, rows: torch.Tensor) -> torch.Tensor:
         """``h``'s class distribution on input rows (softmax of the classifier's scores)."""

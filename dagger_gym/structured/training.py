@@ -1,14 +1,10 @@
-"""Training an inference machine: DAgger (Algorithm 4.2), back-propagation, or both in turn.
+"""The graphs a machine is trained on, its scores, and training by back-propagation.
 
-- :func:`train_dagger` is Algorithm 4.2: the first dataset holds the inputs met with the ideal
-  marginals as messages (h_0 returns the truth), each later one the inputs met when h_(n-1)
-  runs inference on the training graphs, every one with the ideal marginals as targets; the
-  datasets are aggregated and any of the project's no-regret learners picks h_n (exact
-  Follow-the-Leader for the logistic classifier). The best h_n on the validation graphs is
-  returned.
-- :func:`train_backprop` minimises the cross-entropy of the final marginals through the unrolled
-  passes (BPIM-B), from the classifier's current weights: from scratch, or from DAgger's
-  solution (BPIM-DB).
+DAgger (Algorithm 4.2) is a reduction on the library's one round loop:
+:class:`dagger_gym.trainers.StructuredDAgger` takes the :class:`GraphSplits` defined here.
+:func:`train_backprop` is the alternative the reference compares it with: it minimises the
+cross-entropy of the final marginals through the unrolled passes (BPIM-B), from the
+classifier's current weights: from scratch, or from DAgger's solution (BPIM-DB).
 """
 
 from __future__ import annotations
@@ -17,20 +13,16 @@ import copy
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import torch
 
-from dagger_gym.data import AggregatedDataset
-from dagger_gym.learners import OnlineLearner
-from dagger_gym.structured.classifiers import default_learner
 from dagger_gym.structured.graph import Graph
 from dagger_gym.structured.inference import GraphTensors, InferenceMachine, input_size
 from dagger_gym.structured.metrics import scores
 
-__all__ = ["TrainingResult", "evaluate", "train_backprop", "train_dagger"]
+__all__ = ["GraphSplits", "TrainingResult", "evaluate", "train_backprop"]
 
 
 @dataclass
@@ -67,73 +59,28 @@ def _check_graphs(machine: InferenceMachine, graphs: Sequence[Graph], what: str)
                 f"a graph of {what} has {g.n_classes} classes and {g.n_edge_types} edge types; "
                 f"the machine has {machine.n_classes} and {machine.n_edge_types}."
             )
+    width = input_size(widths.pop(), machine.n_classes, machine.n_edge_types)
+    if width != machine.n_inputs:
+        raise ValueError(
+            f"the graphs of {what} make inputs of width {width} (features and messages); the "
+            f"machine's classifier takes {machine.n_inputs}: build it with input_size(...)."
+        )
 
 
-def train_dagger(
-    machine: InferenceMachine,
-    train_graphs: Sequence[Graph],
-    val_graphs: Sequence[Graph],
-    n_iterations: int = 8,
-    learner: OnlineLearner | None = None,
-    rows_per_pass: int | None = 4000,
-    metric: str = "macro_f1",
-    seed: int = 0,
-) -> TrainingResult:
-    """DAgger for structured prediction (reference Algorithm 4.2), in place on ``machine``.
+@dataclass
+class GraphSplits:
+    """The labelled graphs a machine is trained on and the ones that pick the best round.
 
-    Args:
-        machine: The machine whose classifier is trained (left at the best iteration's).
-        train_graphs: Labelled training graphs.
-        val_graphs: Labelled graphs that choose the returned iteration.
-        n_iterations: N, the iterations (the first from the ideal marginals).
-        learner: The no-regret learner (default: exact FTL for a linear classifier,
-            warm-started FTL for an MLP).
-        rows_per_pass: Inputs kept per graph, pass and kind (marginal, message), drawn at
-            random (None: all).
-        metric: The validation score that picks the best iteration.
-        seed: Seed of the row sampling and the learner's minibatches.
-
-    Returns:
-        One row per iteration: ``iteration``, ``rows`` (|D_n|), the learner's statistics and
-        the validation scores (``val_<score>``); ``best`` is the row kept.
+    What :class:`~dagger_gym.trainers.StructuredDAgger` takes as its ``env``.
     """
-    _check_graphs(machine, train_graphs, "train_graphs")
-    _check_graphs(machine, val_graphs, "val_graphs")
-    if n_iterations < 1:
-        raise ValueError(f"n_iterations must be at least 1, got {n_iterations}.")
-    tic = time.perf_counter()
-    rng = np.random.default_rng(seed)
-    width = input_size(train_graphs[0].features.shape[1], machine.n_classes, machine.n_edge_types)
-    space = gym.spaces.Box(-np.inf, np.inf, (width,), np.float32)
-    dataset = AggregatedDataset(space, gym.spaces.Discrete(machine.n_classes))
-    learner = default_learner(machine.classifier) if learner is None else learner
-    learner.setup(
-        machine.classifier, getattr(machine.classifier, "optimizer", None), "cpu", seed=seed
-    )
-    result = TrainingResult()
-    best_score, best_state = -np.inf, copy.deepcopy(machine.classifier.state_dict())
-    for iteration in range(1, n_iterations + 1):
-        start: Literal["ideal", "uniform"] = "ideal" if iteration == 1 else "uniform"
-        first = len(dataset)
-        for number, graph in enumerate(train_graphs):
-            for inputs in machine.met_inputs(graph, start, rows_per_pass, rng):
-                dataset.extend(
-                    inputs.rows,
-                    inputs.targets,
-                    round_number=iteration,
-                    episodes=np.full(len(inputs.rows), number),
-                    steps=np.arange(len(inputs.rows)),
-                )
-        stats = learner.update(dataset, np.arange(first, len(dataset)), iteration)
-        row: dict[str, float] = {"iteration": iteration, "rows": len(dataset), **stats}
-        row.update({f"val_{k}": v for k, v in evaluate(machine, val_graphs).items()})
-        result.history.append(row)
-        if row[f"val_{metric}"] > best_score:
-            best_score, result.best = row[f"val_{metric}"], row
-            best_state = copy.deepcopy(machine.classifier.state_dict())
-    machine.classifier.load_state_dict(best_state)
-    result.seconds = time.perf_counter() - tic
-    return result
+
+    train: list[Graph]
+    val: list[Graph]
+
+    def check_fits(self, machine: InferenceMachine) -> None:
+        """A ValueError naming the problem if these graphs do not fit ``machine``."""
+        _check_graphs(machine, self.train, "train")
+        _check_graphs(machine, self.val, "val")
 
 
 def train_backprop(

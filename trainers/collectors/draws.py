@@ -16,14 +16,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from dagger_gym.trainers.loop.seeds import collection_seed
+
 __all__ = ["EnvDraws", "collection_seed"]
-
-
-def collection_seed(seed: int | None) -> int:
-    """The seed of the collection streams: the trainer's, or fresh entropy without one."""
-    if seed is None:
-        return int(np.random.SeedSequence().entropy % 2**63)  # type: ignore[operator]
-    return int(seed) % 2**63
 
 
 class EnvDraws:

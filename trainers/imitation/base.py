@@ -48,7 +48,6 @@ from dagger_gym.experts import Expert
 from dagger_gym.learners import OnlineLearner, make_learner
 from dagger_gym.learners.hedge import Hedge
 from dagger_gym.policies import LinearPolicy, is_composite
-from dagger_gym.trainers.collectors.draws import collection_seed
 from dagger_gym.trainers.collectors.ray.collector import check_collector_kwargs
 from dagger_gym.trainers.files.serialization import SafeSerialization
 from dagger_gym.trainers.imitation.arguments import (
@@ -69,6 +68,7 @@ from dagger_gym.trainers.imitation.training_env import prepare_training_env, res
 from dagger_gym.trainers.loop.evaluation import RoundEvaluator
 from dagger_gym.trainers.loop.protocol import Collector, select_rows
 from dagger_gym.trainers.loop.rounds import RoundAlgorithm, check_budget
+from dagger_gym.trainers.loop.seeds import collection_seed
 
 __all__ = ["ImitationAlgorithm", "round_only_defaults", "select_rows"]
 

@@ -18,8 +18,9 @@ identification). :class:`RoundAlgorithm` owns what every instance does the same 
 An algorithm supplies the pieces, named for what they are in the reference, and its file
 format (``save``, ``load``, ``save_dataset``, ``load_dataset``); docs/adding-an-algorithm.md
 lists them. :class:`~dagger_gym.trainers.ImitationAlgorithm` is this loop on SB3's
-``BaseAlgorithm``; the system-identification trainers use it directly
-(:class:`~dagger_gym.trainers.sysid.base.ModelBasedAlgorithm`).
+``BaseAlgorithm``; the system-identification trainers and structured prediction's DAgger use
+it through :class:`~dagger_gym.trainers.loop.archived.ArchivedAlgorithm` (SB3's logger and
+``learn`` without ``BaseAlgorithm``, and a pickle-free file).
 """
 
 from __future__ import annotations

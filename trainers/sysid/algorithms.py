@@ -115,7 +115,7 @@ class SysIDAlgorithm(ModelBasedAlgorithm):
                 f"collector={collector!r} is for the imitation trainers (DAgger, SEARN, ...): "
                 'leave collector="local".'
             )
-        self._init_model_based(return_best, checkpoint_dir, verbose, seed)
+        self._init_archived(return_best, checkpoint_dir, verbose, seed)
         self.transitions_per_round = check_count(transitions_per_round, "transitions_per_round")
         self.n_eval_episodes = check_count(n_eval_episodes, "n_eval_episodes", minimum=0)
         self.exploration_kwargs = dict(exploration_kwargs or {})

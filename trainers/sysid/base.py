@@ -22,20 +22,11 @@ __all__ = ["ModelBasedAlgorithm"]
 class ModelBasedAlgorithm(ArchivedAlgorithm):
     """Rounds of a model-based reduction; D is :class:`~dagger_gym.sysid.Transitions`.
 
-    The subclass's constructor calls :meth:`_init_model_based` and sets ``env`` and ``dataset``.
+    The subclass's constructor calls :meth:`_init_archived` and sets ``env`` and ``dataset``.
     """
 
     log_prefix: ClassVar[str] = "sysid"
     dataset: Transitions
-
-    def _init_model_based(
-        self,
-        return_best: bool,
-        checkpoint_dir: str | os.PathLike[str] | None,
-        verbose: int,
-        seed: int | None,
-    ) -> None:
-        self._init_archived(return_best, checkpoint_dir, verbose, seed)
 
     def save_dataset(self, path: str | os.PathLike[str]) -> Path:
         """Write the aggregated transitions (``.npz``, atomically)."""

@@ -119,7 +119,7 @@ class OptimisticSysID(ModelBasedAlgorithm):
         expert: Any = None,
     ) -> None:
         _check_arguments(delta, replan, gamma, radius_scale)
-        self._init_model_based(False, checkpoint_dir, verbose, seed)
+        self._init_archived(False, checkpoint_dir, verbose, seed)
         self.env = self._make_env(env)
         if expert is not None and expert != "env" and not isinstance(expert, EnvExpert):
             raise ValueError(

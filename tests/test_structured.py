@@ -214,3 +214,14 @@ def test_a_union_of_graphs_infers_each_as_it_would_alone(blobs):
     assert np.array_equal(together[: offsets[1]], machine.predict(val[0]))
     assert np.array_equal(together[offsets[1] :], machine.predict(train[0]))
     assert union.n_edges == val[0].n_edges + train[0].n_edges
+
+
+def test_the_averaged_prediction_is_the_mean_marginal_over_the_passes(blobs):
+    train, _, _ = blobs
+    classifier = make_classifier("mlp", input_size(3, 3), 3)
+    machine = InferenceMachine(classifier, n_classes=3, n_passes=3, average=True)
+    with torch.no_grad():
+        passes = [m for m, _, _ in machine.passes(train[0])]
+        averaged = machine.predict_marginals(train[0])
+    assert torch.allclose(averaged, torch.stack(passes).mean(dim=0))
+    assert not torch.allclose(averaged, passes[-1])

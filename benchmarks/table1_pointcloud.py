@@ -27,7 +27,7 @@ Seeds run in ``--workers`` processes (default 2, one per core of the 2-core mach
 30-minute budget is for), one torch thread each.
 
     python benchmarks/table1_pointcloud.py [--seeds 3] [--workers 2] [--points 10000]
-        [--train-scenes 6] [--val-scenes 2] [--test-scenes 4] [--iterations 5] [--bp-steps 100]
+        [--train-scenes 6] [--val-scenes 2] [--test-scenes 4] [--iterations 5] [--bp-steps 300]
 """
 
 from __future__ import annotations
@@ -64,6 +64,9 @@ REFERENCE = {
     "CRF": (0.9750, 0.8067, 0.9751),
 }
 """Table 1's 3D point-cloud columns (accuracy, macro-F1, micro-F1) on VMR-Oakland."""
+BP_RATES = {"linear": 0.03, "mlp": 0.01}
+"""Adam's step size for back-propagation through the passes, per classifier (measured: a
+linear BPIM-B at 0.01 for 300 steps stays below the no-context classifier's macro-F1)."""
 METHODS = ("no context", "CRF", "BPIM-D", "BPIM-B", "BPIM-DB", "MFIM")
 COLUMNS = ("accuracy", "macro_f1", "micro_f1")
 
@@ -135,13 +138,12 @@ def one_seed(seed: int, args: argparse.Namespace) -> dict[str, dict[str, tuple]]
         dagger(bp, GraphSplits(train, val), kind, seed, args).learn(args.iterations)
         timed("BPIM-D", test_scores(bp.predict, test), start)
         start = time.perf_counter()
-        train_backprop(bp, train, val, args.bp_steps, args.bp_lr, args.bp_steps // 5, seed=seed)
+        rate = args.bp_lr or BP_RATES[kind]
+        train_backprop(bp, train, val, args.bp_steps, rate, args.bp_steps // 5, seed=seed)
         timed("BPIM-DB", test_scores(bp.predict, test), start)
         start = time.perf_counter()
         scratch = machine(kind, "bp", width, seed, args.passes)
-        train_backprop(
-            scratch, train, val, args.bp_steps, args.bp_lr, args.bp_steps // 5, seed=seed
-        )
+        train_backprop(scratch, train, val, args.bp_steps, rate, args.bp_steps // 5, seed=seed)
         timed("BPIM-B", test_scores(scratch.predict, test), start)
         start = time.perf_counter()
         mf = machine(kind, "mean_field", width, seed, args.passes)
@@ -200,8 +202,10 @@ def main() -> None:
     parser.add_argument("--passes", type=int, default=3)
     parser.add_argument("--iterations", type=int, default=5)
     parser.add_argument("--rows-per-pass", type=int, default=2000)
-    parser.add_argument("--bp-steps", type=int, default=100)
-    parser.add_argument("--bp-lr", type=float, default=1e-2)
+    parser.add_argument("--bp-steps", type=int, default=300)
+    parser.add_argument(
+        "--bp-lr", type=float, default=None, help="Adam's step (default: linear 0.03, MLP 0.01)"
+    )
     parser.add_argument("--classifiers", nargs="+", default=["linear", "mlp"])
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()

@@ -233,3 +233,17 @@ def wait_for_file(path: Path, timeout: float = 60.0, running: Any = None) -> str
     if running is not None:
         return None
     raise AssertionError(f"{path} did not appear within {timeout} s")
+
+
+def blobs_graph(rng: np.random.Generator, n: int = 600, noise: float = 1.0):
+    """A 3-class graph: points in labelled regions, features the label's one-hot plus noise,
+    each point linked to its 6 nearest (what the structured-prediction tests learn on)."""
+    from scipy.spatial import cKDTree
+
+    from dagger_gym.structured import Graph
+
+    points = rng.uniform(size=(n, 2))
+    labels = (np.floor(points[:, 0] * 3) + 3 * np.floor(points[:, 1] * 2)).astype(int) % 3
+    features = np.eye(3)[labels] + rng.normal(scale=noise, size=(n, 3))
+    _, neighbours = cKDTree(points).query(points, 7)
+    return Graph.from_neighbours(features.astype(np.float32), neighbours[:, 1:], 3, labels)

@@ -7,20 +7,11 @@ import itertools
 import numpy as np
 import pytest
 import torch
-from scipy.spatial import cKDTree
+from support import blobs_graph
 
 from dagger_gym.structured.crf import PairwiseCRF
 from dagger_gym.structured.graph import Graph
 from dagger_gym.structured.metrics import scores
-
-
-def _blobs(rng: np.random.Generator, n: int = 600, noise: float = 1.0) -> Graph:
-    """Points in labelled regions; features are the label one-hot plus heavy noise."""
-    points = rng.uniform(size=(n, 2))
-    labels = (np.floor(points[:, 0] * 3) + 3 * np.floor(points[:, 1] * 2)).astype(int) % 3
-    features = np.eye(3)[labels] + rng.normal(scale=noise, size=(n, 3))
-    _, neighbours = cKDTree(points).query(points, 7)
-    return Graph.from_neighbours(features.astype(np.float32), neighbours[:, 1:], 3, labels)
 
 
 def _rising_chain(rng: np.random.Generator, n: int = 300, n_classes: int = 3) -> Graph:
@@ -54,7 +45,7 @@ def _randomise(crf: PairwiseCRF, seed: int = 0) -> None:
 @pytest.fixture(scope="module")
 def blobs() -> tuple[list[Graph], list[Graph]]:
     rng = np.random.default_rng(0)
-    return [_blobs(rng) for _ in range(4)], [_blobs(rng) for _ in range(2)]
+    return [blobs_graph(rng) for _ in range(4)], [blobs_graph(rng) for _ in range(2)]
 
 
 def test_loopy_bp_beats_the_unary_potentials_alone(blobs):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from scipy.spatial import cKDTree
+from support import blobs_graph
 
 from dagger_gym.data import DatasetError
 from dagger_gym.structured import (
@@ -93,19 +93,14 @@ def test_ideal_inputs_carry_the_truth_of_the_neighbours():
     assert inputs[0].targets.tolist() == [0, 1, 1]
 
 
-def _blobs(rng: np.random.Generator, n: int = 600, noise: float = 1.0) -> Graph:
-    """Points in labelled regions; features are the label one-hot plus heavy noise."""
-    points = rng.uniform(size=(n, 2))
-    labels = (np.floor(points[:, 0] * 3) + 3 * np.floor(points[:, 1] * 2)).astype(int) % 3
-    features = np.eye(3)[labels] + rng.normal(scale=noise, size=(n, 3))
-    _, neighbours = cKDTree(points).query(points, 7)
-    return Graph.from_neighbours(features.astype(np.float32), neighbours[:, 1:], 3, labels)
-
-
 @pytest.fixture(scope="module")
 def blobs():
     rng = np.random.default_rng(0)
-    return [_blobs(rng) for _ in range(4)], [_blobs(rng)], [_blobs(rng) for _ in range(2)]
+    return (
+        [blobs_graph(rng) for _ in range(4)],
+        [blobs_graph(rng)],
+        [blobs_graph(rng) for _ in range(2)],
+    )
 
 
 def _no_context_accuracy(train, test):

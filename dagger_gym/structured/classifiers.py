@@ -20,6 +20,7 @@ from torch import nn
 
 from dagger_gym.learners import ConvexFTL, OnlineLearner, WarmStartFTL
 from dagger_gym.policies import LinearPolicy
+from dagger_gym.policies.networks import tanh_mlp
 
 __all__ = ["CLASSIFIERS", "MLPClassifier", "default_learner", "make_classifier"]
 
@@ -48,13 +49,7 @@ class MLPClassifier(nn.Module):
         l2: float = 1e-5,
     ) -> None:
         super().__init__()
-        layers: list[nn.Module] = []
-        width = n_inputs
-        for size in hidden:
-            layers += [nn.Linear(width, size), nn.Tanh()]
-            width = size
-        layers.append(nn.Linear(width, n_classes))
-        self.net = nn.Sequential(*layers)
+        self.net = tanh_mlp(n_inputs, n_classes, hidden)
         self.l2 = float(l2)
         self.optimizer = torch.optim.Adam(self.parameters(), lr=learning_rate)
 

@@ -22,6 +22,7 @@ from torch import nn
 
 from dagger_gym.data import AggregatedDataset
 from dagger_gym.learners import OnlineLearner, make_learner
+from dagger_gym.policies.networks import tanh_mlp
 from dagger_gym.sysid.models import DynamicsModel, Linearization, _transitions
 
 __all__ = ["NeuralModel"]
@@ -32,13 +33,7 @@ class _ResidualMLP(nn.Module):
 
     def __init__(self, n_inputs: int, n_outputs: int, hidden: tuple[int, ...]) -> None:
         super().__init__()
-        layers: list[nn.Module] = []
-        width = n_inputs
-        for size in hidden:
-            layers += [nn.Linear(width, size), nn.Tanh()]
-            width = size
-        layers.append(nn.Linear(width, n_outputs))
-        self.net = nn.Sequential(*layers)
+        self.net = tanh_mlp(n_inputs, n_outputs, hidden)
         self.register_buffer("in_mean", torch.zeros(n_inputs))
         self.register_buffer("in_std", torch.ones(n_inputs))
         self.register_buffer("out_mean", torch.zeros(n_outputs))

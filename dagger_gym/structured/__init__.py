@@ -11,8 +11,9 @@ and DAgger (Algorithm 4.2) trains that classifier on the inputs its own inferenc
 - :mod:`~dagger_gym.structured.training`: :class:`GraphSplits` (what DAgger trains on: the
   trainer is :class:`dagger_gym.trainers.StructuredDAgger`, on the library's round loop),
   back-propagation through the passes (from scratch, or from DAgger's solution).
-- :mod:`~dagger_gym.structured.crf`: the baseline, a pairwise CRF trained by pseudo-likelihood
-  with loopy-BP inference.
+- :mod:`~dagger_gym.structured.crf`: the baseline, a pairwise CRF (pseudo-likelihood, or
+  approximate maximum likelihood with loopy BP's beliefs), and its inference,
+  :mod:`~dagger_gym.structured.loopy_bp`.
 - :mod:`~dagger_gym.structured.metrics`: accuracy, macro-F1, micro-F1 (Table 1's scores).
 """
 

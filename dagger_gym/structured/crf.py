@@ -51,7 +51,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -59,6 +58,12 @@ import torch
 import torch.nn.functional as F
 
 from dagger_gym.structured.graph import Graph
+from dagger_gym.structured.loopy_bp import (
+    EdgeTensors,
+    bp_beliefs,
+    bp_messages,
+    check_bp_settings,
+)
 
 __all__ = ["CRF_METHODS", "PairwiseCRF"]
 
@@ -66,34 +71,6 @@ CRF_METHODS = ("pseudo_likelihood", "bp")
 """The training methods of :meth:`PairwiseCRF.fit`."""
 Method = Literal["pseudo_likelihood", "bp"]
 _Closure = Callable[..., torch.Tensor]  # an objective; back-propagates unless backward=False
-
-_CHUNK = 1 << 22
-"""Elements of one ``(edges, C, C)`` tensor in a message update (bounds the memory)."""
-
-
-@dataclass
-class _Edges:
-    """A graph's edges as tensors, sorted by type (each type a contiguous slice)."""
-
-    src: torch.Tensor
-    dst: torch.Tensor
-    reverse: torch.Tensor
-    slices: list[tuple[int, int, int]]  # (type, start, stop)
-
-    @classmethod
-    def of(cls, graph: Graph) -> _Edges:
-        order = np.argsort(graph.edge_types, kind="stable")
-        position = np.empty_like(order)
-        position[order] = np.arange(len(order))
-        counts = np.bincount(graph.edge_types, minlength=graph.n_edge_types)
-        stops = np.cumsum(counts)
-        slices = [(t, int(stops[t] - counts[t]), int(stops[t])) for t in range(len(counts))]
-        return cls(
-            torch.from_numpy(graph.src[order]),
-            torch.from_numpy(graph.dst[order]),
-            torch.from_numpy(position[graph.reverse[order]]),
-            [s for s in slices if s[2] > s[1]],
-        )
 
 
 def _labels(graph: Graph) -> np.ndarray:
@@ -103,18 +80,6 @@ def _labels(graph: Graph) -> np.ndarray:
 
 def _ones(n: int) -> torch.Tensor:
     return torch.ones(n, dtype=torch.float64)
-
-
-def _pieces(start: int, stop: int, n_classes: int) -> list[tuple[int, int]]:
-    step = max(1, _CHUNK // (n_classes * n_classes))
-    return [(a, min(a + step, stop)) for a in range(start, stop, step)]
-
-
-def _check_unit(damping: float, n_iterations: int) -> None:
-    if not 0.0 <= damping < 1.0:
-        raise ValueError(f"damping must be in [0, 1) (0 = no damping), got {damping}.")
-    if n_iterations < 1:
-        raise ValueError(f"n_iterations must be at least 1, got {n_iterations}.")
 
 
 class PairwiseCRF:
@@ -274,7 +239,7 @@ class PairwiseCRF:
             raise ValueError(f"method must be one of {CRF_METHODS}, got {method!r}.")
         if max_iter < 1:
             raise ValueError(f"max_iter must be at least 1, got {max_iter}.")
-        _check_unit(damping, n_iterations)
+        check_bp_settings(damping, n_iterations)
         if not graphs:
             raise ValueError("graphs is empty: give at least one labelled graph.")
         for graph in graphs:
@@ -375,7 +340,7 @@ class PairwiseCRF:
     def _bethe_likelihood(self, graphs: Sequence[Graph], n_iter: int, damping: float) -> _Closure:
         """The Bethe approximation of the mean ``-log p(y | x)``, gradients from BP's beliefs."""
         c, n_total = self.n_classes, sum(g.n_nodes for g in graphs)
-        data = [(g, _Edges.of(g), torch.from_numpy(_labels(g))) for g in graphs]
+        data = [(g, EdgeTensors.of(g), torch.from_numpy(_labels(g))) for g in graphs]
         truth = torch.zeros(self.n_edge_types * c * c, dtype=torch.float64)  # true label pairs
         for g in graphs:
             keep, y = g.src < g.dst, _labels(g)  # each undirected edge once
@@ -389,7 +354,7 @@ class PairwiseCRF:
             for g, edges, y in data:
                 unary = torch.addmm(self.bias, torch.from_numpy(g.features).double(), self.weight.T)
                 with torch.no_grad():
-                    q_node, q_pair, h = self._beliefs(
+                    q_node, q_pair, h = bp_beliefs(
                         unary.float(), pair.float(), edges, n_iter, damping
                     )
                 surrogate = surrogate + (q_node * unary).sum() + (q_pair * pair).sum()
@@ -403,47 +368,6 @@ class PairwiseCRF:
         return objective
 
     # ------------------------------------------------------------------ inference
-    def _messages(
-        self, unary: torch.Tensor, pair: torch.Tensor, edges: _Edges, n_iter: int, damping: float
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Loopy sum-product BP: the log messages ``(n_edges, C)`` and log beliefs ``(n, C)``."""
-        messages = torch.zeros(len(edges.src), self.n_classes, dtype=unary.dtype)
-        for _ in range(n_iter):
-            cavity = unary.index_add(0, edges.dst, messages)[edges.src] - messages[edges.reverse]
-            update = torch.empty_like(messages)
-            for t, start, stop in edges.slices:
-                for a, b in _pieces(start, stop, self.n_classes):
-                    update[a:b] = torch.logsumexp(cavity[a:b, :, None] + pair[t], dim=1)
-            update -= torch.logsumexp(update, dim=1, keepdim=True)
-            messages = update if damping == 0.0 else damping * messages + (1 - damping) * update
-        return messages, unary.index_add(0, edges.dst, messages)
-
-    def _beliefs(
-        self, unary: torch.Tensor, pair: torch.Tensor, edges: _Edges, n_iter: int, damping: float
-    ) -> tuple[torch.Tensor, torch.Tensor, float]:
-        """BP's node beliefs, summed pairwise beliefs per type and the Bethe entropy."""
-        c = self.n_classes
-        messages, beliefs = self._messages(unary, pair, edges, n_iter, damping)
-        log_node = torch.log_softmax(beliefs, dim=1)
-        node = log_node.exp()
-        degree = torch.bincount(edges.dst, minlength=len(unary)).to(node.dtype)
-        entropy = float(((degree - 1) * (node * log_node).sum(1)).sum())  # -(d_i - 1) H(b_i)
-        q_pair = torch.zeros(self.n_edge_types, c, c, dtype=torch.float64)
-        for t, start, stop in edges.slices:
-            for a, b in _pieces(start, stop, c):
-                src, dst = edges.src[a:b], edges.dst[a:b]
-                keep = src < dst
-                if not keep.any():
-                    continue
-                left = (beliefs[src] - messages[edges.reverse[a:b]])[keep]
-                right = (beliefs[dst] - messages[a:b])[keep]
-                logits = (left[:, :, None] + pair[t] + right[:, None, :]).reshape(-1, c * c)
-                log_q = torch.log_softmax(logits, dim=1)
-                q = log_q.exp()
-                entropy -= float((q * log_q).sum())
-                q_pair[t] += q.sum(0).reshape(c, c).double()
-        return node.double(), q_pair, entropy
-
     @torch.no_grad()
     def marginals(self, graph: Graph, n_iterations: int = 10, damping: float = 0.5) -> torch.Tensor:
         """Loopy BP's node marginals (the normalised beliefs).
@@ -459,10 +383,10 @@ class PairwiseCRF:
         Raises:
             ValueError: For a graph that does not match the CRF or bad BP settings.
         """
-        _check_unit(damping, n_iterations)
+        check_bp_settings(damping, n_iterations)
         unary, c = self.unary(graph), self.n_classes
         pair = torch.zeros(1, c, c) if self.pair_weights is None else self.pairwise().float()
-        _, beliefs = self._messages(unary, pair, _Edges.of(graph), n_iterations, damping)
+        _, beliefs = bp_messages(unary, pair, EdgeTensors.of(graph), n_iterations, damping)
         return torch.softmax(beliefs, dim=1)
 
     def predict(self, graph: Graph, n_iterations: int = 10, damping: float = 0.5) -> np.ndarray:

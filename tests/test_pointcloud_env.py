@@ -110,3 +110,13 @@ def test_the_batched_machine_runs_on_the_graph_the_env_steps_through():
     classifier = make_classifier("linear", input_size(graph.features.shape[1], N_CLASSES), 5)
     labels = InferenceMachine(classifier, N_CLASSES, messages="mean_field").predict(graph)
     assert labels.shape == (300,) and labels.min() >= 0 and labels.max() < N_CLASSES
+
+
+def test_registering_the_task_does_not_import_scipy():
+    """``import dagger_gym`` registers the id; the k-d tree (scipy, 27 MiB) waits for a scene."""
+    import subprocess
+    import sys
+
+    code = "import sys, dagger_gym, dagger_gym.trainers; print('scipy' in sys.modules)"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "False"

@@ -23,15 +23,8 @@ not move;
 
 from __future__ import annotations
 
-from dagger_gym.envs.pointcloud.features import (
-    DEFAULT_SCALES,
-    FEATURE_NAMES,
-    estimate_ground_height,
-    feature_names,
-    neighbours,
-    point_features,
-    scene_statistics,
-)
+from typing import TYPE_CHECKING, Any
+
 from dagger_gym.envs.pointcloud.lidar import (
     BEAM_ELEVATIONS,
     MAX_RANGE,
@@ -51,6 +44,40 @@ from dagger_gym.envs.pointcloud.scene import (
     Scene,
     make_scene,
 )
+
+if TYPE_CHECKING:
+    from dagger_gym.envs.pointcloud.features import (
+        DEFAULT_SCALES,
+        FEATURE_NAMES,
+        estimate_ground_height,
+        feature_names,
+        neighbours,
+        point_features,
+        scene_statistics,
+    )
+
+_LAZY = {
+    "DEFAULT_SCALES",
+    "FEATURE_NAMES",
+    "estimate_ground_height",
+    "feature_names",
+    "neighbours",
+    "point_features",
+    "scene_statistics",
+}
+"""Names of :mod:`~dagger_gym.envs.pointcloud.features`, imported on first use: it imports
+scipy (its k-d tree, about 27 MiB), which ``import dagger_gym`` (registering the ids imports
+this package) does not need."""
+
+
+def __getattr__(name: str) -> Any:
+    """The feature functions from :mod:`~dagger_gym.envs.pointcloud.features`, lazily."""
+    if name in _LAZY:
+        from dagger_gym.envs.pointcloud import features
+
+        return getattr(features, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "BEAM_ELEVATIONS",

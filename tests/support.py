@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -247,3 +249,23 @@ def blobs_graph(rng: np.random.Generator, n: int = 600, noise: float = 1.0):
     features = np.eye(3)[labels] + rng.normal(scale=noise, size=(n, 3))
     _, neighbours = cKDTree(points).query(points, 7)
     return Graph.from_neighbours(features.astype(np.float32), neighbours[:, 1:], 3, labels)
+
+
+@contextlib.contextmanager
+def simulated_cluster(head_cpus: int, node_cpus: list[int]) -> Iterator[Any]:
+    """Ray's simulated multi-node cluster on loopback, connected to and torn down after use."""
+    import ray
+    from ray.cluster_utils import Cluster
+
+    if ray.is_initialized():
+        ray.shutdown()
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": head_cpus})
+    for cpus in node_cpus:
+        cluster.add_node(num_cpus=cpus)
+    ray.init(address=cluster.address, include_dashboard=False, log_to_driver=False)
+    cluster.wait_for_nodes()
+    try:
+        yield cluster
+    finally:
+        ray.shutdown()
+        cluster.shutdown()

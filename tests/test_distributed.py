@@ -22,7 +22,7 @@ import pytest
 import ray
 import torch
 from ray.cluster_utils import Cluster
-from support import signal_after, wait_for_file
+from support import signal_after, simulated_cluster, wait_for_file
 
 from dagger_gym.experts import CostlyExpert, expert_for
 from dagger_gym.trainers import SEARN, AggreVaTe, DAgger, DAggerSysID, ForwardTraining
@@ -37,14 +37,8 @@ FAST = {"learner_kwargs": {"gradient_steps": 100}}
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[Cluster]:
     torch.set_num_threads(1)
-    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 0})
-    for _ in range(3):
-        cluster.add_node(num_cpus=1)
-    ray.init(address=cluster.address, include_dashboard=False, log_to_driver=False)
-    cluster.wait_for_nodes()
-    yield cluster
-    ray.shutdown()
-    cluster.shutdown()
+    with simulated_cluster(head_cpus=0, node_cpus=[1, 1, 1]) as cluster:
+        yield cluster
 
 
 def _pair(

@@ -25,7 +25,7 @@ import pytest
 import ray
 import torch
 from ray.cluster_utils import Cluster
-from support import signal_after, wait_for_file
+from support import signal_after, simulated_cluster, wait_for_file
 
 from dagger_gym.experts import CostlyExpert, expert_for
 from dagger_gym.trainers import DAgger
@@ -154,15 +154,8 @@ class TestALocalRay:
 # -------------------------------------------------------------- a cluster of two CPUs
 @pytest.fixture(scope="module")
 def two_nodes(ray_tmpdir: Path) -> Iterator[Cluster]:
-    if ray.is_initialized():
-        ray.shutdown()
-    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
-    cluster.add_node(num_cpus=1)
-    ray.init(address=cluster.address, include_dashboard=False, log_to_driver=False)
-    cluster.wait_for_nodes()
-    yield cluster
-    ray.shutdown()
-    cluster.shutdown()
+    with simulated_cluster(head_cpus=1, node_cpus=[1]) as cluster:
+        yield cluster
 
 
 def _dagger(tmp_path: Path, expert: Any, steps: int, **kwargs: Any) -> DAgger:

@@ -29,7 +29,7 @@ import numpy as np
 import torch
 
 from dagger_gym.data import AggregatedDataset
-from dagger_gym.learners import LEARNERS, OnlineLearner
+from dagger_gym.learners import LEARNERS, OnlineLearner, make_learner
 from dagger_gym.policies import LinearPolicy
 from dagger_gym.structured import (
     GraphSplits,
@@ -125,17 +125,11 @@ class StructuredDAgger(ArchivedAlgorithm):
         )
 
     def _make_learner(self, learner: OnlineLearner | str | None, kwargs: dict[str, Any]) -> Any:
-        if isinstance(learner, OnlineLearner):
-            if kwargs:
-                raise ValueError("learner_kwargs apply to a learner given by name.")
-            return learner
-        if learner is None:
-            if kwargs:
-                raise ValueError("learner_kwargs need a learner name (learner='warm_ftl', ...).")
-            return default_learner(self.machine.classifier)
-        from dagger_gym.learners import make_learner
-
-        return make_learner(learner, **kwargs)
+        if learner is not None:
+            return make_learner(learner, **kwargs)  # an instance, or a name with its kwargs
+        if kwargs:
+            raise ValueError("learner_kwargs need a learner name (learner='warm_ftl', ...).")
+        return default_learner(self.machine.classifier)
 
     def _input_space(self) -> gym.spaces.Box:
         width = self.machine.n_inputs
@@ -275,9 +269,6 @@ class StructuredDAgger(ArchivedAlgorithm):
             dataset.truncate_to_round(self._round)
         self.dataset = dataset
         return dataset
-
-    def _learn_prior(self) -> None:
-        """Nothing to fit ahead: round 1's update reads the loaded rows with its own."""
 
 
 def _tensors(arrays: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:

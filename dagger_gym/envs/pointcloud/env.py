@@ -263,11 +263,6 @@ class PointCloudEnv(gym.Env[np.ndarray, np.int64]):
             raise RuntimeError("expert_action() needs an episode in progress: call reset() first.")
         return int(self._info()["correct_label"])
 
-    @property
-    def final_labels(self) -> np.ndarray:
-        """The labels of the current pass so far (-1 where not yet labelled)."""
-        return self._current.copy()
-
     # ------------------------------------------------------------------ cloning
     def get_state(self) -> dict[str, Any]:
         """A copy of everything that decides the episode's future, for :meth:`set_state`."""

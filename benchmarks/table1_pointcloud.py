@@ -11,11 +11,17 @@ and these methods, each with the logistic linear classifier and with an MLP:
 | no context | the classifier on the features alone | the same learner, no edges |
 | CRF | a pairwise CRF, loopy-BP inference | approximate ML with BP (``PairwiseCRF``, "bp") |
 | BPIM-D | BP-style messages, ``--passes`` passes | DAgger, Algorithm 4.2 (exact FTL / warm FTL) |
-| BPIM-B | the same machine | back-propagation through the unrolled passes |
+| BPIM-B | the same machine | back-propagation through the unrolled passes (Adam, per scene) |
+| BPIM-B L-BFGS | the same machine | the same objective, full-batch L-BFGS (linear only) |
 | BPIM-DB | the same machine | back-propagation started from BPIM-D's classifier |
 | MFIM | mean-field messages | DAgger |
 
-(The CRF has no classifier to swap: its row is the same in both blocks.) Every trained method
+(The CRF has no classifier to swap: its row is the same in both blocks.) BPIM-B is run twice
+because its result depends on the optimiser: stochastic Adam steps (the reference's kind of
+back-propagation, which on some seeds settles where the rare classes are lost) and full-batch
+L-BFGS to convergence (what the objective itself is worth; ``--lbfgs-iterations``; for the MLP
+it would cost about 550 s a seed, so it runs only for the classifiers in ``--lbfgs``). Every
+trained method
 keeps its best iteration (or step) on the validation scenes by macro-F1. Printed: accuracy,
 macro-F1 (the mean of the five classes' F1: wires and poles count as much as the ground) and
 micro-F1 on the test scenes, as mean and 95% interval over the seeds; micro-F1 is the mean over
@@ -28,6 +34,7 @@ Seeds run in ``--workers`` processes (default 2, one per core of the 2-core mach
 
     python benchmarks/table1_pointcloud.py [--seeds 3] [--workers 2] [--points 10000]
         [--train-scenes 6] [--val-scenes 2] [--test-scenes 4] [--iterations 5] [--bp-steps 300]
+        [--lbfgs linear] [--lbfgs-iterations 150]
 """
 
 from __future__ import annotations
@@ -67,7 +74,8 @@ REFERENCE = {
 BP_RATES = {"linear": 0.03, "mlp": 0.01}
 """Adam's step size for back-propagation through the passes, per classifier (measured: a
 linear BPIM-B at 0.01 for 300 steps stays below the no-context classifier's macro-F1)."""
-METHODS = ("no context", "CRF", "BPIM-D", "BPIM-B", "BPIM-DB", "MFIM")
+METHODS = ("no context", "CRF", "BPIM-D", "BPIM-B", "BPIM-B L-BFGS", "BPIM-DB", "MFIM")
+MACHINES = ("BPIM-D", "BPIM-B", "BPIM-B L-BFGS", "BPIM-DB", "MFIM")
 COLUMNS = ("accuracy", "macro_f1", "micro_f1")
 
 
@@ -145,6 +153,14 @@ def one_seed(seed: int, args: argparse.Namespace) -> dict[str, dict[str, tuple]]
         scratch = machine(kind, "bp", width, seed, args.passes)
         train_backprop(scratch, train, val, args.bp_steps, rate, args.bp_steps // 5, seed=seed)
         timed("BPIM-B", test_scores(scratch.predict, test), start)
+        if kind in args.lbfgs:
+            start = time.perf_counter()
+            converged = machine(kind, "bp", width, seed, args.passes)
+            iterations = args.lbfgs_iterations
+            train_backprop(
+                converged, train, val, iterations, 1.0, iterations // 3, optimizer="lbfgs"
+            )
+            timed("BPIM-B L-BFGS", test_scores(converged.predict, test), start)
         start = time.perf_counter()
         mf = machine(kind, "mean_field", width, seed, args.passes)
         dagger(mf, GraphSplits(train, val), kind, seed, args).learn(args.iterations)
@@ -165,6 +181,9 @@ def report(results: list[dict[str, dict[str, tuple]]], args: argparse.Namespace)
         print(f"\n{kind} classifier{'':<10}{header}{'reference (A / macro / micro)':>34}")
         means = {}
         for method in METHODS:
+            if method not in results[0][kind]:
+                print(f"  {method:<24}{'not run (--lbfgs)':>20}")
+                continue
             values = np.array([seed_rows[kind][method] for seed_rows in results])
             mean, half = interval(values)
             means[method] = mean
@@ -172,17 +191,21 @@ def report(results: list[dict[str, dict[str, tuple]]], args: argparse.Namespace)
             ref = REFERENCE.get(method)
             ref_cells = " / ".join(f"{v:.4f}" for v in ref) if ref else "-"
             print(f"  {method:<24}{cells}{ref_cells:>34}")
+        macro = {m: v[1] for m, v in means.items()}
         checks = [
             (
-                "every inference machine above no context (macro-F1)",
-                all(
-                    means[m][1] > means["no context"][1]
-                    for m in ("BPIM-D", "BPIM-B", "BPIM-DB", "MFIM")
-                ),
-            ),
-            ("BPIM-D's macro-F1 above BPIM-B's", means["BPIM-D"][1] > means["BPIM-B"][1]),
-            ("BPIM-DB at least BPIM-D (macro-F1)", means["BPIM-DB"][1] >= means["BPIM-D"][1]),
+                f"{m} above no context (macro-F1)",
+                macro[m] > macro["no context"],
+            )
+            for m in MACHINES
+            if m in macro
         ]
+        checks += [
+            (f"BPIM-D's macro-F1 above {b}'s", macro["BPIM-D"] > macro[b])
+            for b in ("BPIM-B", "BPIM-B L-BFGS")
+            if b in macro
+        ]
+        checks.append(("BPIM-DB at least BPIM-D (macro-F1)", macro["BPIM-DB"] >= macro["BPIM-D"]))
         for text, holds in checks:
             print(f"  the reference's ordering: {text}: {'holds' if holds else 'does NOT hold'}")
 
@@ -207,6 +230,10 @@ def main() -> None:
         "--bp-lr", type=float, default=None, help="Adam's step (default: linear 0.03, MLP 0.01)"
     )
     parser.add_argument("--classifiers", nargs="+", default=["linear", "mlp"])
+    parser.add_argument(
+        "--lbfgs", nargs="*", default=["linear"], help="classifiers also given BPIM-B by L-BFGS"
+    )
+    parser.add_argument("--lbfgs-iterations", type=int, default=150)
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
     torch.set_num_threads(1)

@@ -181,6 +181,34 @@ def test_back_propagation_lowers_the_loss_of_the_unrolled_passes(blobs):
     assert result.best["val_accuracy"] >= result.history[0]["val_accuracy"]
 
 
+def _full_batch_loss(machine, graphs):
+    with torch.no_grad():
+        losses = [
+            torch.nn.functional.nll_loss(
+                torch.log(machine.predict_marginals(GraphTensors.of(g)).clamp_min(1e-8)),
+                torch.from_numpy(g.labels),
+                reduction="sum",
+            )
+            for g in graphs
+        ]
+    return float(sum(losses)) / sum(g.n_nodes for g in graphs)
+
+
+def test_full_batch_lbfgs_reaches_a_lower_loss_than_as_many_adam_steps(blobs):
+    train, val, _ = blobs
+    start = _full_batch_loss(_linear_machine(), train)
+    losses = {}
+    for optimizer in ("adam", "lbfgs"):
+        machine = _linear_machine()
+        rate = 1.0 if optimizer == "lbfgs" else 1e-2
+        result = train_backprop(machine, train, val, 20, rate, 10, optimizer=optimizer)
+        assert [row["step"] for row in result.history] == [0, 10, 20]
+        losses[optimizer] = _full_batch_loss(machine, train)
+    assert losses["lbfgs"] < losses["adam"] < start
+    with pytest.raises(ValueError, match="optimizer must be 'adam' or 'lbfgs'"):
+        train_backprop(_linear_machine(), train, val, optimizer="sgd")
+
+
 def test_macro_f1_weighs_a_rare_class_as_much_as_a_common_one():
     truth = np.array([0] * 98 + [1, 1])
     predicted = np.zeros(100, np.int64)  # never the rare class

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import copy
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -92,35 +92,51 @@ def train_backprop(
     eval_every: int = 50,
     metric: str = "macro_f1",
     seed: int = 0,
+    optimizer: Literal["adam", "lbfgs"] = "adam",
 ) -> TrainingResult:
     """Back-propagation through the unrolled inference (BPIM-B; from DAgger's weights: BPIM-DB).
 
-    Each step is one Adam step on the mean cross-entropy of one training graph's predicted
-    marginals (the graphs taken in a shuffled cycle), differentiated through every pass; the
-    classifier's own regulariser (if any) is added. The weights are evaluated every
-    ``eval_every`` steps and the best on the validation graphs are kept, as DAgger keeps its
-    best iteration.
+    The objective is the cross-entropy of the predicted marginals, differentiated through every
+    pass, plus the classifier's own regulariser (if any). Two ways to minimise it:
+
+    - ``"adam"`` (stochastic, as the reference's back-propagation): each step is one Adam step
+      on one training graph's mean cross-entropy, the graphs taken in a shuffled cycle.
+    - ``"lbfgs"`` (full batch): each step is one L-BFGS iteration (strong-Wolfe line search) on
+      the mean over every training point. Deterministic, and on a small classifier it reaches a
+      far lower loss in the same time; ``learning_rate`` is then L-BFGS's initial step (1.0 is
+      its usual value).
+
+    The weights are evaluated every ``eval_every`` steps and the best on the validation graphs
+    are kept, as DAgger keeps its best iteration.
 
     Args:
         machine: The machine, trained in place from its classifier's current weights.
         train_graphs: Labelled training graphs.
         val_graphs: Labelled graphs that choose the kept weights.
-        n_steps: Adam steps.
-        learning_rate: Adam's step size.
+        n_steps: Adam steps or L-BFGS iterations.
+        learning_rate: Adam's step size, or L-BFGS's initial step.
         eval_every: Steps between validations.
         metric: The validation score that picks the kept weights.
-        seed: Seed of the graph order.
+        seed: Seed of the graph order (Adam).
+        optimizer: ``"adam"`` or ``"lbfgs"`` (above).
 
     Returns:
         One row per validation: ``step``, ``train_loss`` (mean over the steps since the last
-        row) and ``val_<score>``; ``best`` is the row kept.
+        row, Adam; the full-batch loss where the row's L-BFGS iterations began) and
+        ``val_<score>``; ``best`` is the row kept.
+
+    Raises:
+        ValueError: For an unknown optimizer, fewer than one step, or graphs that do not fit.
     """
+    if optimizer not in ("adam", "lbfgs"):
+        raise ValueError(f"optimizer must be 'adam' or 'lbfgs', got {optimizer!r}.")
+    if n_steps < 1 or eval_every < 1:
+        raise ValueError(f"n_steps and eval_every must be >= 1, got {n_steps}, {eval_every}.")
     _check_graphs(machine, train_graphs, "train_graphs")
     _check_graphs(machine, val_graphs, "val_graphs")
     tic = time.perf_counter()
     rng = np.random.default_rng(seed)
     classifier = machine.classifier
-    optimizer = torch.optim.Adam(classifier.parameters(), lr=learning_rate)
     tensors = [GraphTensors.of(g) for g in train_graphs]
     targets = [torch.from_numpy(_labels(g)) for g in train_graphs]
     result = TrainingResult()
@@ -135,6 +151,12 @@ def train_backprop(
 
     best_state = [copy.deepcopy(classifier.state_dict())]
     validate(0, [])
+    if optimizer == "lbfgs":
+        _lbfgs(machine, tensors, targets, n_steps, learning_rate, eval_every, validate)
+        classifier.load_state_dict(best_state[0])
+        result.seconds = time.perf_counter() - tic
+        return result
+    optimizer_ = torch.optim.Adam(classifier.parameters(), lr=learning_rate)
     order: list[int] = []
     losses: list[float] = []
     for step in range(1, n_steps + 1):
@@ -143,12 +165,11 @@ def train_backprop(
         k = order.pop()
         classifier.train(True)
         marginals = machine.predict_marginals(tensors[k])
-        loss = torch.nn.functional.nll_loss(torch.log(marginals.clamp_min(1e-8)), targets[k])
-        regulariser = getattr(classifier, "regulariser", None)
-        objective = loss + regulariser() if callable(regulariser) else loss
-        optimizer.zero_grad(set_to_none=True)
+        loss = _cross_entropy(marginals, targets[k])
+        objective = loss + _regulariser(classifier)
+        optimizer_.zero_grad(set_to_none=True)
         objective.backward()
-        optimizer.step()
+        optimizer_.step()
         losses.append(float(loss.detach()))
         if step % eval_every == 0 or step == n_steps:
             validate(step, losses)
@@ -156,3 +177,60 @@ def train_backprop(
     classifier.load_state_dict(best_state[0])
     result.seconds = time.perf_counter() - tic
     return result
+
+
+def _cross_entropy(marginals: torch.Tensor, targets: torch.Tensor, **kwargs: Any) -> torch.Tensor:
+    return torch.nn.functional.nll_loss(torch.log(marginals.clamp_min(1e-8)), targets, **kwargs)
+
+
+def _regulariser(classifier: torch.nn.Module) -> torch.Tensor:
+    regulariser = getattr(classifier, "regulariser", None)
+    return regulariser() if callable(regulariser) else torch.zeros(())
+
+
+def _lbfgs(
+    machine: InferenceMachine,
+    tensors: list[GraphTensors],
+    targets: list[torch.Tensor],
+    n_steps: int,
+    learning_rate: float,
+    eval_every: int,
+    validate: Callable[[int, list[float]], None],
+) -> None:
+    """Full-batch L-BFGS on the mean cross-entropy over every training point.
+
+    In chunks of ``eval_every`` iterations with a validation after each; the graphs' gradients
+    are summed one graph at a time, so memory is one graph's unrolled passes.
+    """
+    classifier = machine.classifier
+    n_points = sum(len(t) for t in targets)
+    optimizer = torch.optim.LBFGS(
+        classifier.parameters(),
+        lr=learning_rate,
+        max_iter=eval_every,
+        history_size=20,
+        line_search_fn="strong_wolfe",
+        tolerance_grad=1e-7,
+        tolerance_change=1e-10,
+    )
+
+    def closure() -> torch.Tensor:
+        optimizer.zero_grad(set_to_none=True)
+        classifier.train(True)
+        total = 0.0
+        for graph, target in zip(tensors, targets, strict=True):
+            marginals = machine.predict_marginals(graph)
+            loss = _cross_entropy(marginals, target, reduction="sum") / n_points
+            loss.backward()
+            total += float(loss.detach())
+        regulariser = _regulariser(classifier)
+        if regulariser.requires_grad:
+            regulariser.backward()
+        return torch.tensor(total + float(regulariser.detach()))
+
+    done = 0
+    while done < n_steps:
+        optimizer.param_groups[0]["max_iter"] = min(eval_every, n_steps - done)
+        loss = optimizer.step(closure)
+        done += optimizer.param_groups[0]["max_iter"]
+        validate(done, [float(loss)])

@@ -11,7 +11,12 @@ from gymnasium.utils.env_checker import check_env as gymnasium_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from dagger_gym.control import dlqr
-from dagger_gym.envs.helicopter import FAILURE_STEP_COST, HelicopterBatch, registration
+from dagger_gym.envs.helicopter import (
+    FAILURE_STEP_COST,
+    HelicopterBatch,
+    HelicopterEnv,
+    registration,
+)
 from dagger_gym.envs.helicopter.dynamics import CONTROL_GAIN, GRAVITY, TAIL_ROTOR_SIDE_THRUST
 
 registration.register()
@@ -453,3 +458,41 @@ def test_rendering_passes_the_checker_and_sb3_make_vec_env_builds_the_env():
         HelicopterEnv(render_mode="ansi")
     with pytest.raises(RuntimeError, match="reset"):
         gym.make(IDS[0], render_mode="rgb_array").unwrapped.render()
+
+
+def test_position_attitude_sensors_see_no_velocities_and_the_expert_still_flies():
+    plain = HelicopterEnv(task="hover")
+    env = HelicopterEnv(task="hover", observation="position_attitude", sensor_noise=0.05)
+    gymnasium_check_env(env, skip_render_check=True)
+    sb3_check_env(env)
+    assert env.observation_space.shape == (6,)
+    full, _ = plain.reset(seed=3)
+    sensed, _ = env.reset(seed=3)
+    assert np.allclose(env.target(0)[0], plain.target(0)[0][[3, 4, 5, 9, 10, 11]])
+    assert env.cost_matrices()[0].shape == (6, 6)
+    errors, costs = [], 0.0
+    for _ in range(100):
+        truth = env.unwrapped._obs[[3, 4, 5, 9, 10, 11]]
+        errors.append(sensed - truth)
+        sensed, _, terminated, truncated, info = env.step(env.expert_action())
+        costs += info["cost"]
+        assert not terminated
+    assert 0.03 < np.std(errors) < 0.07  # N(0, 0.05^2) on every entry
+    assert costs < 200  # the privileged expert hovers as it does with full observations
+    with pytest.raises(ValueError, match="no model of the observation alone is linear"):
+        env.linearize(0)
+    with pytest.raises(ValueError, match="observation must be one of"):
+        HelicopterEnv(observation="position")
+    with pytest.raises(ValueError, match="sensor_noise must be a finite number"):
+        HelicopterEnv(sensor_noise=-1.0)
+
+
+def test_hidden_pending_controls_and_position_sensors_combine():
+    env = HelicopterEnv(
+        task="hover", delay=1, observe_pending=False, observation="position_attitude"
+    )
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (6,)
+    env = HelicopterEnv(task="hover", delay=1, observation="position_attitude")
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (10,) and np.allclose(obs[6:], env.target(0)[1])

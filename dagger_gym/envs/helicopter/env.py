@@ -25,8 +25,14 @@ from dagger_gym.envs.helicopter.tasks import (
     make_task,
 )
 from dagger_gym.info_keys import TASK_METRICS_KEY
+from dagger_gym.naming import did_you_mean
 
-__all__ = ["ERROR_BOUNDS", "HelicopterEnv", "check_noise_scale"]
+__all__ = ["ERROR_BOUNDS", "OBSERVATIONS", "HelicopterEnv", "check_noise_scale"]
+
+OBSERVATIONS = ("full", "position_attitude")
+"""What ``HelicopterEnv(observation=...)`` observes: the whole body state, or position and
+attitude only (a GPS and an attitude estimator: no velocities, no rates)."""
+_POSITION_ATTITUDE = (3, 4, 5, 9, 10, 11)
 
 ERROR_BOUNDS = np.array([MAX_VELOCITY_ERROR] * 3 + [MAX_POSITION_ERROR] * 3 + [MAX_RATE_ERROR] * 3)
 """Bounds on ``|obs[:9] - x_ref[:9]|``: velocity, position, rates."""
@@ -35,12 +41,12 @@ MIN_ATTITUDE_COSINE = math.cos(MAX_ATTITUDE_ERROR / 2)
 _BOUNDS = ERROR_BOUNDS.tolist()
 
 
-def check_noise_scale(noise_scale: object) -> float:
-    """``noise_scale`` as a float, or a ValueError naming it."""
+def check_noise_scale(noise_scale: object, name: str = "noise_scale") -> float:
+    """``noise_scale`` as a float, or a ValueError naming it (as ``name``)."""
     if isinstance(noise_scale, bool) or not isinstance(noise_scale, (int, float, np.number)):
-        raise ValueError(f"noise_scale must be a number >= 0, got {noise_scale!r}.")
+        raise ValueError(f"{name} must be a number >= 0, got {noise_scale!r}.")
     if not (math.isfinite(noise_scale) and noise_scale >= 0):
-        raise ValueError(f"noise_scale must be a finite number >= 0, got {noise_scale!r}.")
+        raise ValueError(f"{name} must be a finite number >= 0, got {noise_scale!r}.")
     return float(noise_scale)
 
 
@@ -75,6 +81,11 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
     then the ``delay`` actions sent and not yet applied, oldest (next applied) first. With
     ``observe_pending=False`` the pending actions are left out (``(12,)``): the state stays
     Markov inside the env (the expert still sees it whole) but the observation does not.
+    ``observation="position_attitude"`` keeps only ``[pn, pe, pd, rx, ry, rz]`` (then the
+    pending actions, if observed): realistic sensors, no velocities or rates.
+    ``sensor_noise=s`` adds N(0, s^2) to every observed entry (m, rad; the pending actions
+    are the controller's own and exact). The expert, the cost and the failure test read the
+    true state in every case: the expert is privileged, so its cost is the same line L.
 
     ## Rewards
 
@@ -111,6 +122,8 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
     - ``delay`` (0): control delay in steps.
     - ``wind`` ((0, 0)): constant wind (north, east), m/s.
     - ``horizon``: steps per episode.
+    - ``observation`` (``"full"``): ``"full"`` or ``"position_attitude"`` (above).
+    - ``sensor_noise`` (0.0): the standard deviation of the observation noise.
     - ``observe_pending`` (True): with a delay, whether the observation holds the pending
       actions. ``target(t)``, ``linearize(t)`` and ``cost_matrices()`` are in the
       observation's coordinates either way; hidden, ``linearize`` is the undelayed
@@ -143,6 +156,8 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         horizon: int | None = None,
         observe_pending: bool = True,
         render_mode: str | None = None,
+        observation: str = "full",
+        sensor_noise: float = 0.0,
     ) -> None:
         """Create the env; see the class docstring's Arguments section."""
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -154,13 +169,23 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         self.task: HelicopterTask = make_task(task, horizon, delay, wind)
         self.observe_pending = bool(observe_pending)
         self._observed = observation_size(self.task, self.observe_pending)
+        if observation not in OBSERVATIONS:
+            raise ValueError(
+                f"observation must be one of {OBSERVATIONS}, got {observation!r}"
+                f"{did_you_mean(str(observation), OBSERVATIONS)}"
+            )
+        self.observation = observation
+        self.sensor_noise = check_noise_scale(sensor_noise, "sensor_noise")
+        body = range(12) if observation == "full" else _POSITION_ATTITUDE
+        self._index = np.array([*body, *range(12, self._observed)], dtype=np.int64)
+        self._noisy = np.arange(len(self._index)) < len(body)
         self.noise_scale = check_noise_scale(noise_scale)
         self.render_mode = render_mode
         self.horizon = self.task.horizon
         self.delay = self.task.delay
         self.expert = expert_for_task(self.task)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (self._observed,), np.float64)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (len(self._index),), np.float64)
         self._renderer = HelicopterRenderer(self.task) if render_mode else None
         # Python lists: the per-step code runs on floats, far cheaper than tiny numpy calls.
         self._frames = self.task.frames.tolist()
@@ -218,9 +243,11 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         Args:
             seed: Seeds the noise (Gymnasium's convention: once, at the first reset).
             options: ``{"t": t}`` starts at step ``0 <= t < horizon`` at the target
-                ``x_ref(t)``; ``{"t": t, "state": x}`` from the observation ``x`` (the
-                observation space's shape; with hidden pending actions, the target's are
-                queued); ``t`` defaults to 0. Noise states start at zero either way.
+                ``x_ref(t)``; ``{"t": t, "state": x}`` from the state ``x`` in the full
+                observation's coordinates (12 entries, then the pending actions if observed;
+                with hidden pending actions, the target's are queued; with
+                ``observation="position_attitude"`` still the whole body state, noise-free);
+                ``t`` defaults to 0. Noise states start at zero either way.
 
         Raises:
             ValueError: For an unknown option, a step outside ``[0, horizon)`` or a state of the
@@ -240,7 +267,15 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         self._obs = self._observe()
         if self._renderer is not None:
             self._renderer.restart(self._state)
-        return self._obs[: self._observed].copy(), {}
+        return self._sense(), {}
+
+    def _sense(self) -> np.ndarray:
+        """What the sensors return of the current state (``observation``, ``sensor_noise``)."""
+        sensed = self._obs[self._index]
+        if self.sensor_noise:
+            noise = self.np_random.standard_normal(len(sensed)) * self.sensor_noise
+            sensed += np.where(self._noisy, noise, 0.0)
+        return sensed
 
     def _action(self, action: Any) -> list[float]:
         values = np.asarray(action, dtype=np.float64)
@@ -270,7 +305,7 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         self._state = advance(self._state, applied, noise, self.noise_scale, self.task.wind)
         t = self._t = self._t + 1
         values = self._observe_values()
-        obs = self._obs = np.array(values)
+        self._obs = np.array(values)
         cost, failed = self._cost(values, action, t)
         if self._renderer is not None:
             self._renderer.record(self._state)
@@ -281,7 +316,7 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
             self._done = True
             self._failed = failed
             info[TASK_METRICS_KEY] = {"cost": self._episode_cost, "failed": failed}
-        return obs[: self._observed].copy(), -cost, failed, truncated, info
+        return self._sense(), -cost, failed, truncated, info
 
     def expert_action(self) -> np.ndarray:
         """The LQR expert's action ``(4,)`` (float32) for the current state.
@@ -308,7 +343,7 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         ``t`` defaults to the current step; at ``t = horizon`` the action is the last one.
         """
         t = self._step_index(t, self.horizon, "target")
-        x_ref = self.task.x_ref[t, : self._observed].copy()
+        x_ref = self.task.x_ref[t, self._index]
         return x_ref, self.task.u_ref[min(t, self.horizon - 1)].copy()
 
     def linearize(self, t: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -321,6 +356,12 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         use it: it is LQR on the exact model of the Markov state.
         """
         t = self._step_index(t, self.horizon - 1, "linearize")
+        if self.observation != "full":
+            raise ValueError(
+                f"observation={self.observation!r} sees no velocities or rates: no model of "
+                "the observation alone is linear in it. Learn one from histories "
+                "(dagger_gym.sysid's subspace identification), or use observation='full'."
+            )
         A, B, c = observed_linearization(self.task, self.observe_pending)
         return A[t].copy(), B[t].copy(), c[t].copy()
 
@@ -330,7 +371,7 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         In the observation's coordinates (``Q`` is zero on pending actions), for controllers
         solved in a learned model (reference §4.3).
         """
-        weights = self.task.state_weights[: self._observed]
+        weights = self.task.state_weights[self._index]
         return np.diag(weights), np.diag(self.task.control_weights)
 
     def render(self) -> np.ndarray | None:

@@ -13,7 +13,14 @@ from dagger_gym.trainers.files.serialization import ModelFileError
 from dagger_gym.trainers.imitation.base import ImitationAlgorithm
 from dagger_gym.trainers.loop.rounds import RoundAlgorithm
 from dagger_gym.trainers.structured import StructuredDAgger
-from dagger_gym.trainers.sysid import AbbeelSysID, BatchSysID, DAggerSysID, SysIDAlgorithm
+from dagger_gym.trainers.sysid import (
+    AbbeelSysID,
+    BatchSubspaceID,
+    BatchSysID,
+    DAggerSubspaceID,
+    DAggerSysID,
+    SysIDAlgorithm,
+)
 from dagger_gym.trainers.sysid.optimistic import OptimisticSysID
 
 ALGOS: dict[str, type[RoundAlgorithm]] = {
@@ -28,11 +35,14 @@ ALGOS: dict[str, type[RoundAlgorithm]] = {
     "batch-sysid": BatchSysID,
     "abbeel-sysid": AbbeelSysID,
     "optimistic-sysid": OptimisticSysID,
+    "dagger-subspace": DAggerSubspaceID,
+    "batch-subspace": BatchSubspaceID,
 }
 """Algorithm names (as in ``dagger-gym train --algo NAME``) to trainer classes, every one on
 the one round loop (:class:`~dagger_gym.trainers.loop.rounds.RoundAlgorithm`). The
 system-identification trainers (reference §4.3) learn a dynamics model and solve a controller
-in it; ``optimistic-sysid`` (§5.1-5.2) learns a finite MDP by optimistic exploration.
+in it (``dagger-subspace`` and ``batch-subspace``, §5.2, from histories when the observation
+is not the state); ``optimistic-sysid`` (§5.1-5.2) learns a finite MDP by optimistic exploration.
 :class:`StructuredDAgger` (Algorithm 4.2, inference machines on graphs) runs the same loop on
 graphs rather than an env, so it has no name here: the command line trains on envs
 (``DaggerGym/PointCloud-v0`` is the same task as an env, for the imitation trainers)."""
@@ -43,8 +53,10 @@ __all__ = [
     "SEARN",
     "AbbeelSysID",
     "AggreVaTe",
+    "BatchSubspaceID",
     "BatchSysID",
     "DAgger",
+    "DAggerSubspaceID",
     "DAggerSysID",
     "ForwardTraining",
     "HGDAgger",

@@ -1,4 +1,7 @@
-"""System identification trainers: DAgger, Batch and Abbeel's (§4.3), optimistic (§5.1-5.2)."""
+"""System identification trainers: DAgger, Batch, Abbeel's (§4.3), optimistic, subspace (§5).
+
+The subspace trainers (Algorithm 5.3) learn from histories when the observation is not the state.
+"""
 
 from dagger_gym.trainers.sysid.algorithms import (
     MODEL_CLASSES,
@@ -8,12 +11,16 @@ from dagger_gym.trainers.sysid.algorithms import (
     SysIDAlgorithm,
 )
 from dagger_gym.trainers.sysid.optimistic import OptimisticSysID
+from dagger_gym.trainers.sysid.subspace import BatchSubspaceID, DAggerSubspaceID, SubspaceSysID
 
 __all__ = [
     "MODEL_CLASSES",
     "AbbeelSysID",
+    "BatchSubspaceID",
     "BatchSysID",
+    "DAggerSubspaceID",
     "DAggerSysID",
     "OptimisticSysID",
+    "SubspaceSysID",
     "SysIDAlgorithm",
 ]

@@ -137,15 +137,18 @@ class SysIDAlgorithm(ModelBasedAlgorithm):
             self.action_space = self.env.action_space
             self.task = ControlTask.from_env(self.env, state_cost, control_cost)
             n = int(np.prod(self.env.observation_space.shape))
-            self.model = make_model(
-                model_class, n, self.task.u_ref.shape[1], self.task, self.model_kwargs, seed
-            )
+            self.model = self._build_model(model_class, n, seed)
             self.dataset = Transitions(n, self.task.u_ref.shape[1])
         if expert is not None and expert != "env" and not isinstance(expert, EnvExpert):
             raise ValueError(
                 "system identification uses the env's own expert (expert_action(), for nu_e and "
                 f"nu_en); pass expert=None, not {type(expert).__name__}."
             )
+
+    def _build_model(self, model_class: Any, state_dim: int, seed: int | None) -> Any:
+        """The learned model of the task (a subclass with another kind of model overrides)."""
+        control_dim = self.task.u_ref.shape[1]
+        return make_model(model_class, state_dim, control_dim, self.task, self.model_kwargs, seed)
 
     # ------------------------------------------------------------------ the reduction's pieces
     def _plan(self, size: int) -> tuple[int, int]:

@@ -197,11 +197,12 @@ def plot(
     experts: dict[str, float],
     per_round: int,
     output: Path,
+    styles: dict[str, tuple[str, str]] = STYLES,
 ) -> None:
     """The panels top to bottom as in the reference, each as two plots.
 
     Left, the cost on a log axis (failures cost ~1e5); right, the cost relative to L near 1,
-    where the methods that fly differ.
+    where the methods that fly differ. ``styles``: each method's colour and line.
     """
     import matplotlib
 
@@ -215,7 +216,7 @@ def plot(
         for method, values in results.items():
             mean, half = interval(values)
             x = per_round * np.arange(1, len(mean) + 1)
-            color, line = STYLES[method]
+            color, line = styles[method]
             style = {"color": color, "marker": "o", "markersize": 3}
             full.plot(x, mean, line, label=method, **style)
             full.fill_between(

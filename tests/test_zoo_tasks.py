@@ -31,9 +31,9 @@ TASKS = ("DaggerGym/Kart-v0", "DaggerGym/Platformer-v0", "DaggerGym/Highway-v0")
 
 ROUND_STEPS = 20
 
-# The imitation algorithms; system identification (reference §4.3) learns dynamics models and
-# has entries for the helicopter only.
-ALGOS = [algo for algo in available_algos() if not algo.endswith("-sysid")]
+# The imitation algorithms; system identification (reference §4.3, and from histories, §5.2)
+# learns dynamics models and has entries for the helicopter (and finite MDPs) only.
+ALGOS = [algo for algo in available_algos() if not algo.endswith(("-sysid", "-subspace"))]
 PAIRS = [(algo, env_id) for algo in ALGOS for env_id in TASKS]
 
 

@@ -10,7 +10,12 @@ import pytest
 
 from dagger_gym.sysid import ControlTask, Transitions, evaluate_controller
 from dagger_gym.sysid.subspace import HistoryController, SubspaceModel, segments
-from dagger_gym.trainers import ALGOS, BatchSubspaceID, DAggerSubspaceID, ModelFileError
+from dagger_gym.trainers import (
+    ALGOS,
+    BatchSubspaceID,
+    DAggerSubspaceID,
+    ModelFileError,
+)
 
 HIDDEN = {"delay": 1, "observe_pending": False}
 HOVER = "DaggerGym/HelicopterHover-v0"

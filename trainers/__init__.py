@@ -17,6 +17,7 @@ from dagger_gym.trainers.sysid import (
     AbbeelSysID,
     BatchSubspaceID,
     BatchSysID,
+    DAggerModelCompression,
     DAggerSubspaceID,
     DAggerSysID,
     SysIDAlgorithm,
@@ -37,12 +38,15 @@ ALGOS: dict[str, type[RoundAlgorithm]] = {
     "optimistic-sysid": OptimisticSysID,
     "dagger-subspace": DAggerSubspaceID,
     "batch-subspace": BatchSubspaceID,
+    "dagger-compression": DAggerModelCompression,
 }
 """Algorithm names (as in ``dagger-gym train --algo NAME``) to trainer classes, every one on
 the one round loop (:class:`~dagger_gym.trainers.loop.rounds.RoundAlgorithm`). The
 system-identification trainers (reference §4.3) learn a dynamics model and solve a controller
 in it (``dagger-subspace`` and ``batch-subspace``, §5.2, from histories when the observation
-is not the state); ``optimistic-sysid`` (§5.1-5.2) learns a finite MDP by optimistic exploration.
+is not the state; ``dagger-compression``, §5.4, a time-varying linear model of a known
+simulator fitted where its controllers fly); ``optimistic-sysid`` (§5.1-5.2) learns a
+finite MDP by optimistic exploration.
 :class:`StructuredDAgger` (Algorithm 4.2, inference machines on graphs) runs the same loop on
 graphs rather than an env, so it has no name here: the command line trains on envs
 (``DaggerGym/PointCloud-v0`` is the same task as an env, for the imitation trainers)."""
@@ -56,6 +60,7 @@ __all__ = [
     "BatchSubspaceID",
     "BatchSysID",
     "DAgger",
+    "DAggerModelCompression",
     "DAggerSubspaceID",
     "DAggerSysID",
     "ForwardTraining",

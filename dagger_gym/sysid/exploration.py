@@ -18,6 +18,9 @@ the transitions it produces are samples (s, a) ~ nu with s' ~ T_sa (Algorithms 4
 - ``"e"`` (nu_e): the expert controller, ``env.unwrapped.expert_action()`` (LQR on the true model
   linearised about the target), from the task's reset states.
 - ``"en"`` (nu_en): the expert with Gaussian noise added to its controls, from the reset states.
+- ``"u"`` (no expert, no restarts): the task's first target control held, plus noise, from the
+  reset states: the start of model compression (reference §5.4), the same controls iLQR is
+  started from (:class:`HeldControlExploration`).
 
 Noise is ``noise_std`` per control (actions are then clipped to the action space).
 """
@@ -39,6 +42,7 @@ __all__ = [
     "Behaviour",
     "ExpertExploration",
     "ExplorationDistribution",
+    "HeldControlExploration",
     "NoisyExpertExploration",
     "TargetExploration",
     "make_exploration",
@@ -209,12 +213,35 @@ class NoisyExpertExploration(ExplorationDistribution):
         return {"noise_std": self.noise_std}
 
 
+class HeldControlExploration(NoisyExpertExploration):
+    """``"u"``: the task's first target control u_ref(0), held, plus N(0, noise_std^2 I).
+
+    Open loop from the task's reset states, with no expert and no restarts: what a controller
+    knows before any model (a hover trim for the helicopter). Model compression (reference
+    §5.4, :class:`~dagger_gym.trainers.sysid.DAggerModelCompression`) starts from it, as iLQR
+    is started from those controls.
+
+    Args:
+        noise_std: Standard deviation of the noise on each control.
+    """
+
+    name = "u"
+
+    def action(
+        self, env: gym.Env[Any, Any], obs: np.ndarray, t: int, rng: np.random.Generator
+    ) -> np.ndarray:
+        """u_ref(0) plus noise."""
+        u = np.asarray(env.unwrapped.target(0)[1], dtype=np.float64)  # type: ignore[attr-defined]
+        return u + self.noise_std * rng.standard_normal(u.shape)
+
+
 EXPLORATIONS: dict[str, type[ExplorationDistribution]] = {
     "t": TargetExploration,
     "e": ExpertExploration,
     "en": NoisyExpertExploration,
+    "u": HeldControlExploration,
 }
-"""The reference's exploration distributions by their Figure 19 subscripts."""
+"""The reference's exploration distributions by their Figure 19 subscripts, and ``"u"``."""
 
 
 def make_exploration(
@@ -239,7 +266,8 @@ def make_exploration(
         hint = did_you_mean(exploration, EXPLORATIONS)
         raise ValueError(
             f"unknown exploration {exploration!r}.{hint} Choose 't' (noise about the target "
-            "trajectory), 'e' (the expert) or 'en' (the expert with noisy controls)."
+            "trajectory), 'e' (the expert), 'en' (the expert with noisy controls) or 'u' (the "
+            "first target control held, with noise)."
         )
     cls = EXPLORATIONS[exploration]
     if cls is ExpertExploration and kwargs:

@@ -10,6 +10,7 @@ from dagger_gym.trainers.sysid.algorithms import (
     DAggerSysID,
     SysIDAlgorithm,
 )
+from dagger_gym.trainers.sysid.compression import DAggerModelCompression
 from dagger_gym.trainers.sysid.optimistic import OptimisticSysID
 from dagger_gym.trainers.sysid.subspace import BatchSubspaceID, DAggerSubspaceID, SubspaceSysID
 
@@ -18,6 +19,7 @@ __all__ = [
     "AbbeelSysID",
     "BatchSubspaceID",
     "BatchSysID",
+    "DAggerModelCompression",
     "DAggerSubspaceID",
     "DAggerSysID",
     "OptimisticSysID",

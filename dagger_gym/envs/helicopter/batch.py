@@ -17,7 +17,7 @@ from dagger_gym.envs.helicopter.start import (
     observation_size,
     start_states,
 )
-from dagger_gym.envs.helicopter.tasks import FAILURE_STEP_COST, make_task
+from dagger_gym.envs.helicopter.tasks import FAILURE_STEP_COST, FUNNEL_REVOLUTION_TIME, make_task
 from dagger_gym.info_keys import TASK_METRICS_KEY
 
 __all__ = ["HelicopterBatch"]
@@ -42,6 +42,7 @@ class HelicopterBatch:
         horizon: Steps per episode (the task's default if None).
         observe_pending: With a delay, whether the observations hold the pending controls (as
             ``HelicopterEnv``'s argument; the expert sees them either way).
+        revolution_time: The funnel's seconds per revolution (as ``HelicopterEnv``'s).
 
     Attributes:
         obs: ``(n, 12 + 4 delay)`` the Markov states in observation coordinates (the pending
@@ -61,13 +62,14 @@ class HelicopterBatch:
         wind: tuple[float, float] = (0.0, 0.0),
         horizon: int | None = None,
         observe_pending: bool = True,
+        revolution_time: float = FUNNEL_REVOLUTION_TIME,
     ) -> None:
         if not isinstance(observe_pending, (bool, np.bool_)):
             raise ValueError(f"observe_pending must be True or False, got {observe_pending!r}.")
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
             raise ValueError(f"n must be a positive integer (helicopters), got {n!r}.")
         self.n = int(n)
-        self.task = make_task(task, horizon, delay, wind)
+        self.task = make_task(task, horizon, delay, wind, revolution_time)
         self.noise_scale = check_noise_scale(noise_scale)
         self.observe_pending = bool(observe_pending)
         self.observation_size = observation_size(self.task, self.observe_pending)

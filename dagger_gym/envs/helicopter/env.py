@@ -17,6 +17,7 @@ from dagger_gym.envs.helicopter.render import HelicopterRenderer
 from dagger_gym.envs.helicopter.start import observation_size, reset_options, start_states
 from dagger_gym.envs.helicopter.tasks import (
     FAILURE_STEP_COST,
+    FUNNEL_REVOLUTION_TIME,
     MAX_ATTITUDE_ERROR,
     MAX_POSITION_ERROR,
     MAX_RATE_ERROR,
@@ -122,6 +123,8 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
     - ``delay`` (0): control delay in steps.
     - ``wind`` ((0, 0)): constant wind (north, east), m/s.
     - ``horizon``: steps per episode.
+    - ``revolution_time`` (15.0): the funnel's seconds per revolution (10: 1.5 times as fast;
+      about 9 is the fastest with a trim near level flight).
     - ``observation`` (``"full"``): ``"full"`` or ``"position_attitude"`` (above).
     - ``sensor_noise`` (0.0): the standard deviation of the observation noise.
     - ``observe_pending`` (True): with a delay, whether the observation holds the pending
@@ -158,6 +161,7 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         render_mode: str | None = None,
         observation: str = "full",
         sensor_noise: float = 0.0,
+        revolution_time: float = FUNNEL_REVOLUTION_TIME,
     ) -> None:
         """Create the env; see the class docstring's Arguments section."""
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -166,7 +170,7 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
             )
         if not isinstance(observe_pending, (bool, np.bool_)):
             raise ValueError(f"observe_pending must be True or False, got {observe_pending!r}.")
-        self.task: HelicopterTask = make_task(task, horizon, delay, wind)
+        self.task: HelicopterTask = make_task(task, horizon, delay, wind, revolution_time)
         self.observe_pending = bool(observe_pending)
         self._observed = observation_size(self.task, self.observe_pending)
         if observation not in OBSERVATIONS:

@@ -62,7 +62,8 @@ DEFAULT_HORIZON = {"hover": 100, "funnel": 150}
 FUNNEL_START_RADIUS = 4.0
 FUNNEL_WIDENING = 0.4
 FUNNEL_CLIMB = 0.4
-FUNNEL_ANGULAR_SPEED = 2 * math.pi / 15.0
+FUNNEL_REVOLUTION_TIME = 15.0
+"""Seconds per revolution of the funnel (``revolution_time``; shorter is faster)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,7 +105,10 @@ class HelicopterTask:
         return BODY_SIZE + 4 * self.delay
 
 
-def _hover_path(horizon: int, wind: tuple[float, float]) -> tuple[np.ndarray, ...]:
+def _hover_path(
+    horizon: int, wind: tuple[float, float], revolution_time: float
+) -> tuple[np.ndarray, ...]:
+    del revolution_time  # hover stays put
     roll, pitch, collective = flight_trim(np.zeros((1, 3)), np.zeros((1, 3)), np.zeros(1), wind)[0]
     physical = np.zeros((horizon + 1, 13))
     physical[:, 9:] = euler_quaternion(roll, pitch, 0.0)
@@ -112,11 +116,13 @@ def _hover_path(horizon: int, wind: tuple[float, float]) -> tuple[np.ndarray, ..
     return physical, applied, yaw_frame(np.zeros(horizon + 1))
 
 
-def _funnel_geometry(times: np.ndarray) -> tuple[np.ndarray, ...]:
+def _funnel_geometry(
+    times: np.ndarray, revolution_time: float = FUNNEL_REVOLUTION_TIME
+) -> tuple[np.ndarray, ...]:
     """Position, velocity, acceleration ``(N, 3)`` and yaw ``(N,)`` of the funnel at ``times``."""
-    angle = FUNNEL_ANGULAR_SPEED * times  # from north, anticlockwise seen from above
+    w, g = 2 * math.pi / revolution_time, FUNNEL_WIDENING
+    angle = w * times  # from north, anticlockwise seen from above
     radius = FUNNEL_START_RADIUS + FUNNEL_WIDENING * times
-    w, g = FUNNEL_ANGULAR_SPEED, FUNNEL_WIDENING
     cos, sin = np.cos(angle), np.sin(angle)
     # NED: north = r cos(angle), east = -r sin(angle) (anticlockwise seen from above), up = climb.
     position = np.stack([radius * cos, -radius * sin, -FUNNEL_CLIMB * times], axis=1)
@@ -140,9 +146,11 @@ def _funnel_geometry(times: np.ndarray) -> tuple[np.ndarray, ...]:
     return position, velocity, acceleration, yaw
 
 
-def _funnel_path(horizon: int, wind: tuple[float, float]) -> tuple[np.ndarray, ...]:
+def _funnel_path(
+    horizon: int, wind: tuple[float, float], revolution_time: float
+) -> tuple[np.ndarray, ...]:
     times = np.arange(horizon + 1) * CONTROL_PERIOD
-    position, velocity, acceleration, yaw = _funnel_geometry(times)
+    position, velocity, acceleration, yaw = _funnel_geometry(times, revolution_time)
     roll, pitch, collective = flight_trim(velocity, acceleration, yaw, wind).T
     yaw_rate = np.gradient(yaw, CONTROL_PERIOD, edge_order=2)
     roll_rate = np.gradient(roll, CONTROL_PERIOD, edge_order=2)
@@ -202,20 +210,47 @@ def _check_arguments(name: str, horizon: int | None, delay: int, wind: object) -
 
 
 def make_task(
-    name: str, horizon: int | None = None, delay: int = 0, wind: object = (0.0, 0.0)
+    name: str,
+    horizon: int | None = None,
+    delay: int = 0,
+    wind: object = (0.0, 0.0),
+    revolution_time: float = FUNNEL_REVOLUTION_TIME,
 ) -> HelicopterTask:
     """The task ``name`` (``"hover"``, ``"funnel"``), cached: envs built alike share it.
 
+    ``revolution_time`` (s) sets the funnel's speed: 15 s a revolution by default, 10 s half as
+    fast again (6.3 m/s at the end; below about 9 s no trim is within 0.5 rad of level flight).
+    Hover ignores it.
+
     Raises:
-        ValueError: For an unknown task, a bad horizon, delay or wind.
+        ValueError: For an unknown task, a bad horizon, delay, wind or revolution time.
     """
-    return _make_task(*_check_arguments(name, horizon, delay, wind))
+    if isinstance(revolution_time, bool) or not (
+        isinstance(revolution_time, (int, float, np.number))
+        and math.isfinite(revolution_time)
+        and revolution_time > 0
+    ):
+        raise ValueError(
+            f"revolution_time is the funnel's seconds per revolution, a positive number (the "
+            f"default is {FUNNEL_REVOLUTION_TIME}); got {revolution_time!r}."
+        )
+    try:
+        return _make_task(*_check_arguments(name, horizon, delay, wind), float(revolution_time))
+    except ValueError as error:
+        if "No trim" not in str(error):
+            raise
+        raise ValueError(
+            f"the funnel at revolution_time={revolution_time} s (wind {wind}) has no trim "
+            "within 0.5 rad of level flight: fly it slower (9 s or more without wind)."
+        ) from None
 
 
 @functools.lru_cache(maxsize=32)
-def _make_task(name: str, horizon: int, delay: int, wind: tuple[float, float]) -> HelicopterTask:
+def _make_task(
+    name: str, horizon: int, delay: int, wind: tuple[float, float], revolution_time: float
+) -> HelicopterTask:
     path = _hover_path if name == "hover" else _funnel_path
-    physical, applied, frames = path(horizon, wind)
+    physical, applied, frames = path(horizon, wind, revolution_time)
     # Controls after the horizon only fill the pending queue's targets: hold the last one.
     extended = np.concatenate([applied, np.repeat(applied[-1:], delay + 1, axis=0)])
     pending = np.stack([extended[t : t + delay] for t in range(horizon + 1)])

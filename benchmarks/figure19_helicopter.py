@@ -234,7 +234,7 @@ def plot(
         zoom.axhline(1.0, color="black", linewidth=1.5)
         zoom.axhspan(0.0, 1.1, color="black", alpha=0.05)  # within 10% of L
         zoom.set_ylim(0.6, 2.0)
-        zoom.set_title(f"{name}: cost / L (zoom; shaded: within 10% of L)")
+        zoom.set_title(f"{name}: cost / L (shaded: within 10%)")
         for axis in (full, zoom):
             axis.grid(alpha=0.3, which="both")
     for axis in axes[-1]:

@@ -181,6 +181,7 @@ def plot(outcomes: list[dict[str, Any]], experts: dict[str, float], output: Path
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
     figure, axes = plt.subplots(1, len(experts), figsize=(5.5 * len(experts), 4), squeeze=False)
     for axis, (name, expert) in zip(axes[0], experts.items(), strict=True):
@@ -201,6 +202,7 @@ def plot(outcomes: list[dict[str, Any]], experts: dict[str, float], output: Path
         axis.axhline(1.0, color="black", linewidth=1.5, label="L")
         axis.axhspan(0.5, 1.1, color="black", alpha=0.05)
         axis.set_xscale("log")
+        axis.xaxis.set_minor_formatter(NullFormatter())  # the decades only: no crowded labels
         axis.set_yscale("log")
         axis.set_ylim(bottom=0.5)
         axis.set_xlabel("simulator evaluations (one-step calls)")

@@ -5,7 +5,10 @@ Reference §5.2 (Algorithm 5.3). Two hover panels whose observation is not Marko
 - **hover, delay 1, hidden**: the control is applied one step late and the pending one is not
   observed (``delay=1, observe_pending=False``).
 - **hover, position-attitude**: ``observation="position_attitude"``, no velocities and no
-  rates, with ``--sensor-noise`` (m, rad) on every entry.
+  rates, with ``--sensor-noise`` (m, rad) on every entry: 0.5 mm and 0.5 mrad by default, a
+  motion-capture system's accuracy; ``--sweep`` adds Dsub's final cost at other noise levels
+  (3 seeds each), since the privileged expert's L does not depend on the sensors and a
+  controller that estimates velocities from noisy positions pays for the noise.
 
 Methods, all from the same exploration nu_en (the expert plus N(0, 0.1^2) controls, from the
 task's start) and tested on the same ``--test-episodes`` seeded episodes of the real system
@@ -28,7 +31,8 @@ the joint update is no-regret the reference leaves open, so it is measured here)
 figure in the style of Figure 19 (``--output``).
 
     python benchmarks/partial_observation.py [--seeds 5] [--rounds 16] [--per-round 1000]
-        [--sensor-noise 0.001] [--past 3] [--future 3] [--workers 2]
+        [--sensor-noise 0.0005] [--sweep 0 0.001 0.003 0.01] [--past 3] [--future 3]
+        [--workers 2]
 """
 
 from __future__ import annotations
@@ -121,6 +125,7 @@ def run(job: tuple[str, str, int, dict[str, Any]]) -> dict[str, Any]:
             for key in ("latent_dim", "singular_value_ratio", "dropped_value_ratio")
         },
         "seconds": time.perf_counter() - start,
+        "noise": settings["sensor_noise"],
     }
 
 
@@ -131,7 +136,14 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=16)
     parser.add_argument("--per-round", type=int, default=1000)
     parser.add_argument("--test-episodes", type=int, default=20)
-    parser.add_argument("--sensor-noise", type=float, default=0.001)
+    parser.add_argument("--sensor-noise", type=float, default=0.0005)
+    parser.add_argument(
+        "--sweep",
+        type=float,
+        nargs="*",
+        default=[0.0, 0.001, 0.003, 0.01],
+        help="other sensor noises for Dsub on the position-attitude panel (3 seeds each)",
+    )
     parser.add_argument("--past", type=int, default=3)
     parser.add_argument("--future", type=int, default=3)
     parser.add_argument("--panels", nargs="*", default=list(PANELS), choices=list(PANELS))
@@ -155,8 +167,17 @@ def main() -> None:
         for method in args.methods
         for seed in range(args.seeds)
     ]
+    sweep = "hover, position-attitude" in args.panels and "Dsub" in args.methods
+    sweep_noises = [noise for noise in args.sweep if sweep and noise != args.sensor_noise]
+    jobs += [
+        ("hover, position-attitude", "Dsub", seed, {**settings, "sensor_noise": noise})
+        for noise in sweep_noises
+        for seed in range(min(3, args.seeds))
+    ]
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        outcomes = list(pool.map(run, jobs))
+        every = list(pool.map(run, jobs))
+    outcomes = every[: len(every) - len(sweep_noises) * min(3, args.seeds)]
+    swept = every[len(outcomes) :]
     experts = {
         panel: test_cost(
             lambda env, obs, t: env.unwrapped.expert_action(),
@@ -187,8 +208,27 @@ def main() -> None:
             shown = [r - 1 for r in shown_rounds(args.rounds) if r > 0]
             cells = ", ".join(f"round {r + 2}: {loss[r]:.4g}" for r in shown if r < len(loss))
             print(f"  {method} online loss (mean over seeds): {cells}")
+    if sweep_noises:
+        print("\n## hover, position-attitude: Dsub's final cost / L against the sensor noise")
+        noises = sorted([args.sensor_noise, *sweep_noises])
+        for noise in noises:
+            kwargs = env_kwargs("hover, position-attitude", {"sensor_noise": noise})
+            expert = test_cost(
+                lambda env, obs, t: env.unwrapped.expert_action(), kwargs, args.test_episodes
+            )["mean_cost"]
+            if noise == args.sensor_noise:
+                runs = [o for o in outcomes if o["panel"] == "hover, position-attitude"]
+                runs = [o for o in runs if o["method"] == "Dsub"]
+            else:
+                runs = [o for o in swept if o["noise"] == noise]
+            finals = np.array([o["costs"][-1] for o in runs]) / expert
+            mean, half = interval(finals[:, None])
+            print(
+                f"  sensor noise {noise:g} m, rad: {mean[0]:.3g} +- {half[0]:.2g} "
+                f"({len(runs)} seeds; L = {expert:.3f})"
+            )
     seconds: dict[str, float] = {}
-    for outcome in outcomes:
+    for outcome in every:
         seconds[outcome["method"]] = seconds.get(outcome["method"], 0.0) + outcome["seconds"]
     print("\nseconds per method (all panels and seeds):", {k: round(v) for k, v in seconds.items()})
     plot(results, experts, args.per_round, args.output, STYLES)

@@ -33,7 +33,8 @@ DaggerGym/HelicopterHover-v0@hidden:
   model_kwargs: {past: 3, future: 3}
   env_kwargs: {delay: 1, observe_pending: false}
 
-# Hover seen by position and attitude sensors only (no velocities or rates), 1 mm / 1 mrad noise.
+# Hover seen by position and attitude sensors only (no velocities or rates), 0.5 mm / 0.5 mrad
+# noise (a motion-capture system).
 DaggerGym/HelicopterHover-v0@sensors:
   policy: SubspaceModel
   n_timesteps: 16000
@@ -41,4 +42,4 @@ DaggerGym/HelicopterHover-v0@sensors:
   exploration: en
   n_eval_episodes: 10
   model_kwargs: {past: 3, future: 3}
-  env_kwargs: {observation: position_attitude, sensor_noise: 0.001}
+  env_kwargs: {observation: position_attitude, sensor_noise: 0.0005}

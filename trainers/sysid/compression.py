@@ -40,11 +40,15 @@ class DAggerModelCompression(SysIDAlgorithm):
     class first, ``"TimeVaryingLinearModel"`` by default), and:
 
     Args:
-        *args: As :class:`~dagger_gym.trainers.sysid.algorithms.SysIDAlgorithm`'s.
+        model_class: The model class (a time-varying linear model by default).
+        env: The simulator: an env id or a Gymnasium env (a control task).
+        exploration: The first round's distribution (default ``"u"``, the held control).
         control_noise: Standard deviation of the noise added to every control while
             collecting (the first round's held control and the controllers' alike).
         policy_fraction: The share of each round after the first collected with the newest
             controller (the rest with the first round's held control).
+        exploration_kwargs: Arguments of ``exploration`` (``noise_std`` defaults to
+            ``control_noise``).
         **kwargs: As :class:`~dagger_gym.trainers.sysid.algorithms.SysIDAlgorithm`'s.
 
     Example:
@@ -60,9 +64,12 @@ class DAggerModelCompression(SysIDAlgorithm):
     def __init__(
         self,
         model_class: Any = "TimeVaryingLinearModel",
-        *args: Any,
+        env: Any = None,
+        exploration: Any = None,
+        *,
         control_noise: float = 0.1,
         policy_fraction: float = 1.0,
+        exploration_kwargs: dict[str, Any] | None = None,
         **kwargs: Any,
     ) -> None:
         if not (isinstance(control_noise, int | float) and np.isfinite(control_noise)):
@@ -71,9 +78,11 @@ class DAggerModelCompression(SysIDAlgorithm):
             raise ValueError(f"control_noise must be a number >= 0, got {control_noise!r}.")
         if not (isinstance(policy_fraction, int | float) and 0 <= policy_fraction <= 1):
             raise ValueError(f"policy_fraction must be in [0, 1], got {policy_fraction!r}.")
-        exploration_kwargs = dict(kwargs.pop("exploration_kwargs", None) or {})
+        exploration_kwargs = dict(exploration_kwargs or {})
         exploration_kwargs.setdefault("noise_std", float(control_noise))
-        super().__init__(model_class, *args, exploration_kwargs=exploration_kwargs, **kwargs)
+        super().__init__(
+            model_class, env, exploration, exploration_kwargs=exploration_kwargs, **kwargs
+        )
         self.control_noise = float(control_noise)
         self.policy_fraction = float(policy_fraction)
 

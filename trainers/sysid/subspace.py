@@ -127,7 +127,7 @@ class SubspaceSysID(SysIDAlgorithm):
         self.policies.append(self.policy)  # type: ignore[arg-type]
         return stats
 
-    def _best_from_archive(self, sections: Sections) -> HistoryController | None:
+    def _best_from_archive(self, sections: Sections) -> Any:  # a HistoryController or None
         best = sections.get("best_policy")
         return None if best is None else HistoryController.from_arrays(best)
 

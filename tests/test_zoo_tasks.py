@@ -21,6 +21,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from support import smoke_test_kwargs
 
 from dagger_gym.runs import make_run
+from dagger_gym.trainers import ALGOS as TRAINERS
+from dagger_gym.trainers import ImitationAlgorithm
 from dagger_gym.zoo import available_algos, read_zoo
 
 torch.set_num_threads(1)
@@ -31,9 +33,10 @@ TASKS = ("DaggerGym/Kart-v0", "DaggerGym/Platformer-v0", "DaggerGym/Highway-v0")
 
 ROUND_STEPS = 20
 
-# The imitation algorithms; system identification (reference §4.3, and from histories, §5.2)
-# learns dynamics models and has entries for the helicopter (and finite MDPs) only.
-ALGOS = [algo for algo in available_algos() if not algo.endswith(("-sysid", "-subspace"))]
+# The imitation algorithms; the model-based trainers (system identification, §4.3 and §5;
+# model compression, §5.4) learn dynamics models and have entries for the helicopter (and
+# finite MDPs) only.
+ALGOS = [algo for algo in available_algos() if issubclass(TRAINERS[algo], ImitationAlgorithm)]
 PAIRS = [(algo, env_id) for algo in ALGOS for env_id in TASKS]
 
 

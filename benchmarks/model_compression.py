@@ -1,18 +1,21 @@
 """Model compression by DAgger (reference §5.4) against iLQR, counting simulator evaluations.
 
-The system is a known simulator, the helicopter's funnel flown faster than Figure 19's (one
+The system is a known simulator: the helicopter's funnel flown faster than Figure 19's (one
 revolution in ``--revolution-time`` seconds instead of 15, up to 6.3 m/s at 10 s), without and
-with a constant wind. Both methods start from the same controls, the path's first target
-control held (a trim that does not follow the funnel), and both are scored on the same
-``--test-episodes`` seeded episodes of the noisy task after each of their steps:
+with a constant wind; and the quadrotor's waypoint course as a control task
+(``DaggerGym/QuadrotorTracking-v0``: MuJoCo, 450 steps, rounds of ``--quadrotor-per-round``).
+Both methods start from the same controls, the task's first target control held (a trim that
+does not follow the path), and both are scored on the same ``--test-episodes`` seeded episodes
+of the task after each of their steps:
 
 - **DAgger-compression** (``DAggerModelCompression``): each round runs the newest controller on
   the simulator (noise and all, N(0, 0.1^2) added to its controls; round 1 the held control),
   refits a time-varying linear model (ridge per step, smoothing window 5) to every transition
   so far, and solves TVLQR in it. Simulator evaluations: the transitions collected.
 - **iLQR** (:func:`dagger_gym.control.ilqr`) on the noise-free simulator with the task's
-  quadratic cost, its dynamics' Jacobians by central differences (2 (n + m) = 32 evaluations
-  per step per iteration) and its line-search rollouts; the controller is its trajectory with
+  quadratic cost, its dynamics' Jacobians by central differences (2 (n + m) evaluations per
+  step per iteration: 32 for the helicopter, 44 for the quadrotor's 18-entry state) and its
+  line-search rollouts; the controller is its trajectory with
   its local feedback. Simulator evaluations: every one-step call, counted. Checkpoints after
   1, 2, 4, ... iterations (each warm-started from the last), up to ``--ilqr-iterations``.
 - **L**: the env's expert, TVLQR on the true linearisation along the target (a line).
@@ -23,7 +26,8 @@ evaluations each needed to come within 10% of L, and where one does not converge
 numbers. Writes the figure (``--output``).
 
     python benchmarks/model_compression.py [--seeds 3] [--rounds 16] [--per-round 1500]
-        [--revolution-time 10] [--wind 3] [--ilqr-iterations 64] [--workers 2]
+        [--revolution-time 10] [--wind 3] [--ilqr-iterations 64] [--no-quadrotor]
+        [--quadrotor-per-round 4500] [--quadrotor-rounds 20] [--workers 2]
 """
 
 from __future__ import annotations
@@ -50,24 +54,39 @@ from dagger_gym.trainers.sysid import DAggerModelCompression  # noqa: E402
 TEST_SEED = 54_000
 
 
+QUADROTOR = "quadrotor course"
+
+
 def panels(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
-    """The funnel's arguments per panel."""
+    """The env's arguments per panel (the quadrotor's: its tracking task's defaults)."""
     fast = {"task": "funnel", "revolution_time": args.revolution_time}
-    return {
+    tasks: dict[str, dict[str, Any]] = {
         f"funnel, {args.revolution_time:g} s": {**fast, "wind": (0.0, 0.0)},
         f"funnel, {args.revolution_time:g} s, wind {args.wind:g} m/s": {
             **fast,
             "wind": (args.wind, 0.0),
         },
     }
+    if args.quadrotor:
+        tasks[QUADROTOR] = {}
+    return tasks
+
+
+def make_env(kwargs: dict[str, Any]) -> Any:
+    """The helicopter for a funnel panel, the quadrotor's tracking task for its panel."""
+    if not kwargs:
+        from dagger_gym.envs.quadrotor.tracking import QuadrotorTrackingEnv
+
+        return QuadrotorTrackingEnv()
+    return HelicopterEnv(**kwargs)
 
 
 def test_cost(controller: Any, kwargs: dict[str, Any], episodes: int) -> float:
-    """Mean total cost of ``controller(obs, t)`` on the fixed test episodes of the noisy task.
+    """Mean total cost of ``controller(obs, t)`` on the fixed test episodes of the task.
 
     ``controller="expert"``: the env's expert (the line L).
     """
-    env = HelicopterEnv(**kwargs)
+    env = make_env(kwargs)
 
     def act(env: Any, obs: np.ndarray, t: int) -> np.ndarray:
         if controller == "expert":
@@ -80,18 +99,21 @@ def test_cost(controller: Any, kwargs: dict[str, Any], episodes: int) -> float:
 def run_compression(job: tuple[str, dict[str, Any], int, dict[str, Any]]) -> dict[str, Any]:
     """One seed of DAgger-compression: the test cost of every round's controller."""
     panel, kwargs, seed, settings = job
+    per_round, rounds = settings["per_round"], settings["rounds"]
+    if not kwargs:
+        per_round, rounds = settings["quadrotor_per_round"], settings["quadrotor_rounds"]
     trainer = DAggerModelCompression(
         "TimeVaryingLinearModel",
-        HelicopterEnv(**kwargs),
-        transitions_per_round=settings["per_round"],
+        make_env(kwargs),
+        transitions_per_round=per_round,
         n_eval_episodes=0,  # tested below on the shared episodes
         model_kwargs={"smoothing": 5, "regularization": 1e-3},
         seed=seed,
     )
     start = time.perf_counter()
-    trainer.learn(settings["per_round"] * settings["rounds"])
+    trainer.learn(per_round * rounds)
     costs = [test_cost(c, kwargs, settings["test_episodes"]) for c in trainer.policies]
-    evaluations = [settings["per_round"] * (i + 1) for i in range(len(costs))]
+    evaluations = [per_round * (i + 1) for i in range(len(costs))]
     seconds = time.perf_counter() - start
     return {"panel": panel, "method": "compression", "seed": seed, "costs": costs,
             "evaluations": evaluations, "seconds": seconds}  # fmt: skip
@@ -100,22 +122,32 @@ def run_compression(job: tuple[str, dict[str, Any], int, dict[str, Any]]) -> dic
 def run_ilqr(job: tuple[str, dict[str, Any], int, dict[str, Any]]) -> dict[str, Any]:
     """The iLQR baseline from the held control: the test cost and evaluations at each checkpoint."""
     panel, kwargs, _, settings = job
-    env = HelicopterEnv(**kwargs)
-    task = env.task
+    env = make_env(kwargs)
     calls = [0]
+    if kwargs:
+        task = env.task
+
+        def step(x: np.ndarray, u: np.ndarray, t: int) -> np.ndarray:
+            frame = np.broadcast_to(task.frames[t], (len(x), 2))
+            next_frame = np.broadcast_to(task.frames[t + 1], (len(x), 2))
+            return transition(x, u, frame, next_frame, 0, task.wind)
+    else:
+        task = env
+
+        def step(x: np.ndarray, u: np.ndarray, t: int) -> np.ndarray:
+            return env.step_model(x, u)
 
     def dynamics(x: np.ndarray, u: np.ndarray, t: int) -> np.ndarray:
         calls[0] += len(x)
-        frame = np.broadcast_to(task.frames[t], (len(x), 2))
-        next_frame = np.broadcast_to(task.frames[t + 1], (len(x), 2))
-        return transition(x, u, frame, next_frame, 0, task.wind)
+        return step(x, u, t)
 
     Q, R = env.cost_matrices()
     cost = QuadraticCost(Q, R, Qf=Q, x_ref=task.x_ref, u_ref=task.u_ref)
     u = np.tile(task.u_ref[0], (task.horizon, 1))
     start = time.perf_counter()
     costs, evaluations, done, checkpoint = [], [], 0, 1
-    while done < settings["ilqr_iterations"]:
+    iterations = settings["ilqr_iterations"] if kwargs else settings["quadrotor_ilqr_iterations"]
+    while done < iterations:
         _, u, K, k = ilqr(
             dynamics,
             cost,
@@ -225,6 +257,15 @@ def main() -> None:
     parser.add_argument("--revolution-time", type=float, default=10.0)
     parser.add_argument("--wind", type=float, default=3.0)
     parser.add_argument("--ilqr-iterations", type=int, default=64)
+    parser.add_argument(
+        "--quadrotor",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="the quadrotor's course panel (the [mujoco] extra)",
+    )
+    parser.add_argument("--quadrotor-per-round", type=int, default=4500)
+    parser.add_argument("--quadrotor-rounds", type=int, default=20)
+    parser.add_argument("--quadrotor-ilqr-iterations", type=int, default=8)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--output", type=Path, default=Path("docs/model_compression.png"))
     args = parser.parse_args()
@@ -233,6 +274,9 @@ def main() -> None:
         "rounds": args.rounds,
         "test_episodes": args.test_episodes,
         "ilqr_iterations": args.ilqr_iterations,
+        "quadrotor_per_round": args.quadrotor_per_round,
+        "quadrotor_rounds": args.quadrotor_rounds,
+        "quadrotor_ilqr_iterations": args.quadrotor_ilqr_iterations,
     }
     print("settings:", settings, "seeds:", args.seeds)
     start = time.perf_counter()

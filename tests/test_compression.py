@@ -1,13 +1,15 @@
-"""Model compression by DAgger (reference §5.4) on the funnel flown faster."""
+"""Model compression by DAgger (reference §5.4): the funnel flown faster, the quadrotor's course."""
 
 from __future__ import annotations
 
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
 from dagger_gym.envs.helicopter import HelicopterEnv
+from dagger_gym.sysid import ControlTask, evaluate_controller
 from dagger_gym.trainers import ALGOS, DAggerModelCompression
 
 
@@ -50,3 +52,20 @@ def test_the_funnel_flies_faster_and_refuses_a_speed_without_trim() -> None:
         HelicopterEnv(task="funnel", revolution_time=5.0)
     with pytest.raises(ValueError, match="a positive number"):
         HelicopterEnv(task="funnel", revolution_time=-1.0)
+
+
+def test_the_quadrotor_course_is_a_control_task_the_simulator_flies_exactly() -> None:
+    env = gym.make("DaggerGym/QuadrotorTracking-v0")
+    task = env.unwrapped
+    assert env.spec.max_episode_steps == task.horizon == 450
+    x_ref, u_ref = task.target(0)
+    assert x_ref.shape == (18,) and u_ref.shape == (4,)
+    np.testing.assert_allclose(task.step_model(task.x_ref[:-1], task.u_ref), task.x_ref[1:],
+                               atol=1e-9)  # fmt: skip
+    control = ControlTask.from_env(env)  # what system identification reads
+    assert control.horizon == 450 and control.state_cost.shape == (18, 18)
+    expert = evaluate_controller(env, lambda e, o, t: e.unwrapped.expert_action(), 2, 0, 450)
+    held = evaluate_controller(env, lambda e, o, t: e.unwrapped.target(0)[1], 2, 0, 450)
+    assert expert["failures"] == 0 and held["mean_cost"] > 100 * expert["mean_cost"]
+    with pytest.raises(ValueError, match="segment_time must be at least"):
+        gym.make("DaggerGym/QuadrotorTracking-v0", segment_time=0.1)

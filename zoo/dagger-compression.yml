@@ -40,3 +40,12 @@ DaggerGym/HelicopterFunnel-v0@fast_wind:
   control_noise: 0.1
   model_kwargs: {smoothing: 5}
   env_kwargs: {revolution_time: 10.0, wind: [3.0, 0.0]}
+
+# The quadrotor's waypoint course as a control task (MuJoCo, the [mujoco] extra; 450 steps).
+DaggerGym/QuadrotorTracking-v0:
+  policy: TimeVaryingLinearModel
+  n_timesteps: 90000
+  transitions_per_round: 4500
+  n_eval_episodes: 5
+  control_noise: 0.1
+  model_kwargs: {smoothing: 5}

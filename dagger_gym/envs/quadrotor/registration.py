@@ -27,15 +27,20 @@ TASKS = (
         kwargs={"task": "waypoints"},
     ),
     TaskRegistration(
+        env_id="DaggerGym/QuadrotorTracking-v0",
+        entry_point="dagger_gym.envs.quadrotor.tracking:QuadrotorTrackingEnv",
+        max_episode_steps=450,  # 4 waypoints of 2 s and 1 s of hold, at 50 Hz
+    ),
+    TaskRegistration(
         env_id="DaggerGym/QuadrotorForest-v0",
         entry_point="dagger_gym.envs.quadrotor.forest:QuadrotorForestEnv",
         max_episode_steps=2000,  # twice the time to the goal of the default 30 m forest
     ),
 )
-"""The hover, waypoints and forest ids."""
+"""The hover, waypoints, tracking and forest ids."""
 IDS = task_ids(TASKS)
 
 
 def register() -> None:
-    """Register the hover, waypoints and forest ids; calling it twice is harmless."""
+    """Register the hover, waypoints, tracking and forest ids; calling it twice is harmless."""
     register_tasks(TASKS)

@@ -171,6 +171,11 @@ class SubspaceModel:
         return len(self.projection)
 
     @property
+    def state_dim(self) -> int:
+        """The observation's size (what the other models call their state's)."""
+        return self.obs_dim
+
+    @property
     def window_size(self) -> int:
         """The history window's length (what :class:`HistoryController` acts on)."""
         return self.layout.h

@@ -305,9 +305,19 @@ class SysIDAlgorithm(ModelBasedAlgorithm):
             sections["best_policy"] = self.best.snapshot.to_arrays()
         return sections
 
-    def _best_from_archive(self, sections: Sections) -> AffineController | None:
+    def _best_from_archive(self, sections: Sections) -> Any:
         best = sections.get("best_policy")
-        return None if best is None else AffineController.from_arrays(best)
+        return None if best is None else self._controller_from_arrays(best)
+
+    @classmethod
+    def _model_from_arrays(cls, config: dict[str, Any], arrays: dict[str, np.ndarray]) -> Any:
+        """The saved model (a subclass with another kind of model overrides)."""
+        return MODEL_CLASSES[config["model_class"]].from_arrays(arrays)
+
+    @staticmethod
+    def _controller_from_arrays(arrays: dict[str, np.ndarray]) -> Any:
+        """A saved controller (a subclass with another kind of controller overrides)."""
+        return AffineController.from_arrays(arrays)
 
     @classmethod
     def _from_archive(
@@ -317,8 +327,7 @@ class SysIDAlgorithm(ModelBasedAlgorithm):
         env: Any,
         **kwargs: Any,
     ) -> SysIDAlgorithm:
-        model_class = MODEL_CLASSES[config["model_class"]]
-        model = model_class.from_arrays(sections["model"])
+        model = cls._model_from_arrays(config, sections["model"])
         settings = {
             key: config[key]
             for key in ("transitions_per_round", "n_eval_episodes", "return_best", "seed")
@@ -333,7 +342,7 @@ class SysIDAlgorithm(ModelBasedAlgorithm):
         )
         trainer.model = model
         policy = sections.get("policy")
-        trainer.policy = AffineController.from_arrays(policy) if policy else None
+        trainer.policy = cls._controller_from_arrays(policy) if policy else None
         if trainer.observation_space is None:  # what `dagger-gym eval` checks against its env
             shape = (model.state_dim,)
             trainer.observation_space = gym.spaces.Box(-np.inf, np.inf, shape, np.float64)

@@ -25,11 +25,9 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-import gymnasium as gym
 import numpy as np
 
 from dagger_gym.sysid.subspace import HistoryController, SubspaceModel
-from dagger_gym.trainers.files.archive import Sections
 from dagger_gym.trainers.sysid.algorithms import SysIDAlgorithm
 
 __all__ = ["BatchSubspaceID", "DAggerSubspaceID", "SubspaceSysID"]
@@ -127,38 +125,13 @@ class SubspaceSysID(SysIDAlgorithm):
         self.policies.append(self.policy)  # type: ignore[arg-type]
         return stats
 
-    def _best_from_archive(self, sections: Sections) -> Any:  # a HistoryController or None
-        best = sections.get("best_policy")
-        return None if best is None else HistoryController.from_arrays(best)
-
     @classmethod
-    def _from_archive(
-        cls,
-        config: dict[str, Any],
-        sections: Sections,
-        env: Any,
-        **kwargs: Any,
-    ) -> SubspaceSysID:
-        model = SubspaceModel.from_arrays(sections["model"])
-        settings = {
-            key: config[key]
-            for key in ("transitions_per_round", "n_eval_episodes", "return_best", "seed")
-        }
-        settings.update(kwargs)
-        trainer = cls(
-            model,
-            env,
-            config["exploration"],
-            exploration_kwargs=config["exploration_kwargs"],
-            **settings,
-        )
-        trainer.model = model
-        policy = sections.get("policy")
-        trainer.policy = HistoryController.from_arrays(policy) if policy else None
-        if trainer.observation_space is None:
-            shape = (model.obs_dim,)
-            trainer.observation_space = gym.spaces.Box(-np.inf, np.inf, shape, np.float64)
-        return trainer
+    def _model_from_arrays(cls, config: dict[str, Any], arrays: dict[str, np.ndarray]) -> Any:
+        return SubspaceModel.from_arrays(arrays)
+
+    @staticmethod
+    def _controller_from_arrays(arrays: dict[str, np.ndarray]) -> Any:
+        return HistoryController.from_arrays(arrays)
 
 
 class DAggerSubspaceID(SubspaceSysID):

@@ -21,11 +21,14 @@ from dagger_gym.info_keys import TASK_METRICS_KEY
 
 # The expert's gains moved to expert.py; they are still importable from here.
 __all__ = [
+    "FLIGHT_BOX",
     "HOVER_TARGET",
     "MAX_POSITION_ERROR",
     "POSITION_GAIN",
     "VELOCITY_GAIN",
     "QuadrotorHoverEnv",
+    "left_flight",
+    "waypoint_course",
 ]
 
 HOVER_TARGET = (0.0, 0.0, 1.5)
@@ -33,6 +36,27 @@ HOLD_STEPS = 50
 """Hover is held when the position error stays below ``hold_radius`` for the last 1 s."""
 FLIGHT_BOX = ((-3.5, -3.5, 0.1), (3.5, 3.5, 4.0))
 """Leaving this box (m), or flipping over, ends the episode as a failure."""
+
+
+def waypoint_course(n_waypoints: int, rng: np.random.Generator) -> np.ndarray:
+    """A waypoint course: the start and ``n_waypoints`` points, shape ``(n_waypoints + 1, 3)``.
+
+    The start is ``HOVER_TARGET``; the points are uniform in [-2, 2]^2 x [1, 2.5] m, each at
+    least 1 m from the one before.
+    """
+    points = [np.array(HOVER_TARGET)]
+    while len(points) <= n_waypoints:
+        point = rng.uniform((-2.0, -2.0, 1.0), (2.0, 2.0, 2.5))
+        if np.linalg.norm(point - points[-1]) >= 1.0:
+            points.append(point)
+    return np.array(points)
+
+
+def left_flight(sim: QuadrotorSim) -> bool:
+    """Whether the drone has left ``FLIGHT_BOX`` or flipped over (a failure)."""
+    position = sim.position
+    outside = bool(np.any(position < FLIGHT_BOX[0]) or np.any(position > FLIGHT_BOX[1]))
+    return outside or bool(sim.rotation()[2, 2] < 0.0)
 
 
 class QuadrotorHoverEnv(QuadrotorBase):
@@ -152,12 +176,7 @@ class QuadrotorHoverEnv(QuadrotorBase):
                 rng.uniform(-0.5, 0.5, 3),
             )  # fmt: skip
         else:
-            points = [home]
-            while len(points) <= self.n_waypoints:
-                point = rng.uniform((-2.0, -2.0, 1.0), (2.0, 2.0, 2.5))
-                if np.linalg.norm(point - points[-1]) >= 1.0:
-                    points.append(point)
-            self.waypoints = np.array(points[1:])
+            self.waypoints = waypoint_course(self.n_waypoints, rng)[1:]
             self.sim.reset(home)
         self.reached, self.errors = 0, []
         self.steps, self._done = 0, False
@@ -182,9 +201,7 @@ class QuadrotorHoverEnv(QuadrotorBase):
         self.sim.apply((command[0] + 1.0) * 0.5 * MAX_COLLECTIVE, command[1:] * MAX_RATE)
         self.steps += 1
         error = float(np.linalg.norm(self.target - self.sim.position))
-        position = self.sim.position
-        failed = bool(np.any(position < FLIGHT_BOX[0]) or np.any(position > FLIGHT_BOX[1]))
-        failed = failed or self.sim.rotation()[2, 2] < 0.0
+        failed = left_flight(self.sim)
         if self.task == "hover":
             self.errors.append(error)
             reward = -error

@@ -23,7 +23,7 @@ from gymnasium import spaces
 from dagger_gym.envs.quadrotor.base import QuadrotorBase, check_positive, check_steps
 from dagger_gym.envs.quadrotor.control import MAX_COLLECTIVE, MAX_RATE, attitude_command
 from dagger_gym.envs.quadrotor.expert import POSITION_GAIN, VELOCITY_GAIN
-from dagger_gym.envs.quadrotor.hover import FLIGHT_BOX, HOVER_TARGET
+from dagger_gym.envs.quadrotor.hover import left_flight, waypoint_course
 from dagger_gym.envs.quadrotor.model import CONTROL_PERIOD
 from dagger_gym.envs.quadrotor.render import draw_hover
 from dagger_gym.envs.quadrotor.sim import QuadrotorSim
@@ -52,17 +52,6 @@ def _quaternion(rotation: np.ndarray) -> np.ndarray:
     quaternion = np.empty(4)
     mujoco.mju_mat2Quat(quaternion, r.ravel())
     return quaternion
-
-
-def _course(n_waypoints: int, seed: int) -> np.ndarray:
-    """The waypoints task's rule: uniform in the flight volume, each 1 m from the last."""
-    rng = np.random.default_rng(seed)
-    points = [np.array(HOVER_TARGET)]
-    while len(points) <= n_waypoints:
-        point = rng.uniform((-2.0, -2.0, 1.0), (2.0, 2.0, 2.5))
-        if np.linalg.norm(point - points[-1]) >= 1.0:
-            points.append(point)
-    return np.array(points)
 
 
 def _path(points: np.ndarray, segment_time: float, horizon: int) -> tuple[np.ndarray, ...]:
@@ -150,7 +139,7 @@ class QuadrotorTrackingEnv(QuadrotorBase):
         self.start_offset = float(start_offset)
         if not (np.isfinite(self.start_offset) and self.start_offset >= 0):
             raise ValueError(f"start_offset must be a number >= 0, got {start_offset!r}.")
-        self.waypoints = _course(self.n_waypoints, int(course_seed))
+        self.waypoints = waypoint_course(self.n_waypoints, np.random.default_rng(int(course_seed)))
         steps = round(self.segment_time / CONTROL_PERIOD) * self.n_waypoints
         self.horizon = steps + round(HOLD_TIME / CONTROL_PERIOD)
         self._init_common(self.horizon, render_mode)
@@ -261,9 +250,7 @@ class QuadrotorTrackingEnv(QuadrotorBase):
         self._apply(self.sim, command)
         t = self.steps = self.steps + 1
         obs = self._state_of(self.sim)
-        position = self.sim.position
-        failed = bool(np.any(position < FLIGHT_BOX[0]) or np.any(position > FLIGHT_BOX[1]))
-        failed = failed or bool(self.sim.rotation()[2, 2] < 0.0)
+        failed = left_flight(self.sim)
         dx, du = obs - self.x_ref[t], command - self.u_ref[t - 1]
         cost = float(dx @ (STATE_WEIGHTS * dx) + du @ (CONTROL_WEIGHTS * du))
         if failed:

@@ -246,7 +246,7 @@ def test_a_sysid_file_of_the_previous_release_still_loads(sysid_file, tmp_path):
 
 
 # ---------------------------------------------------------------------- layers
-LOWER = ("envs", "data", "learners", "policies", "control", "sysid", "experts")
+LOWER = ("envs", "data", "learners", "policies", "control", "ioc", "sysid", "structured", "experts")
 
 
 def _imports(path: Path) -> set[str]:

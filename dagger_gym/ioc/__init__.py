@@ -1,0 +1,29 @@
+"""Inverse optimal control in a given tabular model (reference §5.3).
+
+Maximum-entropy IOC (:func:`maxent_ioc`: soft value iteration, feature matching by L-BFGS on
+the demonstrations' likelihood) and max-margin planning (:func:`max_margin_planning`:
+loss-augmented planning, subgradient descent on w). Both take the model ``P`` (S, A, S), the
+features ``f(s, a)`` (S, A, K) of a cost linear in them and the demonstrations' states and
+actions (N, H).
+"""
+
+from dagger_gym.ioc.margin import max_margin_planning, optimal_policy
+from dagger_gym.ioc.maxent import (
+    IOCResult,
+    demonstration_counts,
+    expected_counts,
+    maxent_ioc,
+    soft_value_iteration,
+    visitation,
+)
+
+__all__ = [
+    "IOCResult",
+    "demonstration_counts",
+    "expected_counts",
+    "max_margin_planning",
+    "maxent_ioc",
+    "optimal_policy",
+    "soft_value_iteration",
+    "visitation",
+]

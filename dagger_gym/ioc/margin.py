@@ -1,0 +1,91 @@
+"""Maximum-margin planning in a given tabular model (Ratliff, Bagnell & Zinkevich 2006; §5.3).
+
+Find a cost ``c_w(s, a) = w . f(s, a)`` under which the demonstrations are optimal by a margin:
+minimise
+
+    l2 / 2 ||w||^2 + w . F_demo - min_pi [ w . F_pi - l . mu_pi ]
+
+where ``F`` are feature counts, ``mu_pi`` the policy's state-action visitation over the horizon
+and ``l(s, a)`` the margin loss, ``margin`` on every pair the demonstrations never take (a plan
+that leaves their path must be cheaper by that much to be preferred). The inner minimum is
+planning with the loss-augmented cost ``c_w - l`` (finite-horizon value iteration); the
+objective is convex and its subgradient ``l2 w + F_demo - F_pi*`` is taken with step
+``learning_rate / sqrt(k)``, keeping the best iterate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dagger_gym.control.mdp import value_iteration
+from dagger_gym.ioc.maxent import (
+    IOCResult,
+    check_features,
+    demonstration_counts,
+    visitation,
+)
+
+__all__ = ["max_margin_planning", "optimal_policy"]
+
+
+def optimal_policy(P: np.ndarray, cost: np.ndarray, horizon: int) -> np.ndarray:
+    """The optimal finite-horizon policy of ``cost`` (S, A) as one-hot rows (H, S, A)."""
+    _, actions = value_iteration(P, cost, horizon=horizon)
+    policy = np.zeros((horizon, *cost.shape))
+    np.put_along_axis(policy, actions[..., None], 1.0, axis=2)
+    return policy
+
+
+def max_margin_planning(
+    P: np.ndarray,
+    features: np.ndarray,
+    states: np.ndarray,
+    actions: np.ndarray,
+    l2: float = 1e-2,
+    margin: float = 1.0,
+    steps: int = 300,
+    learning_rate: float = 1.0,
+    initial_weights: np.ndarray | None = None,
+) -> IOCResult:
+    """Max-margin planning by subgradient descent (module docstring).
+
+    Args:
+        P: The model (S, A, S).
+        features: f(s, a) (S, A, K).
+        states: (N, H) the demonstrations' states.
+        actions: (N, H) their actions.
+        l2: The regulariser's weight (the margin's scale against ||w||).
+        margin: The loss on a state-action pair the demonstrations never take.
+        steps: Subgradient steps.
+        learning_rate: The first step's size (then divided by sqrt(k)).
+        initial_weights: Where to start (default 0).
+
+    Returns:
+        The best weights found, the optimal policy of their cost (one-hot), the feature
+        matching error of that policy, the objective and the steps taken.
+
+    Raises:
+        ValueError: For inconsistent shapes or a model whose rows are not distributions.
+    """
+    P, features = check_features(P, features)
+    target, start = demonstration_counts(features, states, actions)
+    horizon = np.asarray(states).shape[1]
+    taken = np.zeros(features.shape[:2], dtype=bool)
+    taken[np.asarray(states), np.asarray(actions)] = True
+    loss = np.where(taken, 0.0, float(margin))
+    w = np.zeros(features.shape[2]) if initial_weights is None else np.array(initial_weights)
+    best_w, best_objective = w.copy(), np.inf
+    for k in range(1, steps + 1):
+        cost = features @ w
+        plan = optimal_policy(P, cost - loss, horizon)
+        mu = visitation(P, plan, start)
+        value = float(np.sum((cost - loss) * mu))
+        objective = 0.5 * l2 * float(w @ w) + float(w @ target) - value
+        if objective < best_objective:
+            best_w, best_objective = w.copy(), objective
+        gradient = l2 * w + target - np.einsum("sa,sak->k", mu, features)
+        w = w - learning_rate / np.sqrt(k) * gradient
+    policy = optimal_policy(P, features @ best_w, horizon)
+    counts = np.einsum("sa,sak->k", visitation(P, policy, start), features)
+    error = float(np.linalg.norm(counts - target))
+    return IOCResult(best_w, policy, error, best_objective, steps)

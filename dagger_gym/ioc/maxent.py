@@ -1,0 +1,197 @@
+"""Maximum-entropy inverse optimal control in a given tabular model (reference §5.3).
+
+The cost of a state-action pair is linear in its features, ``c_w(s, a) = w . f(s, a)``, and
+the demonstrator is taken to be soft-optimal for it (Ziebart, Maas, Bagnell & Dey 2008; the
+causal form, Ziebart, Bagnell & Dey 2010): over a horizon H, with the soft (log-sum-exp)
+Bellman backup
+
+    Q_t(s, a) = c_w(s, a) + sum_s' P(s, a, s') V_{t+1}(s'),
+    V_t(s) = -log sum_a exp(-Q_t(s, a)),   V_H = 0,
+
+it acts with ``pi_t(a | s) = exp(V_t(s) - Q_t(s, a))``. The objective is the dual of maximum
+causal entropy, ``w . F_demo - E_{s_0}[V_0(s_0)]`` (the demonstrations' mean feature counts,
+their start distribution): the negative log likelihood of the demonstrated actions with each
+``E[V_{t+1}(s')]`` replaced by the value at the state reached, equal to it in expectation when
+the model is the demonstrations' dynamics. It is convex in w and its gradient is exactly
+``F_demo - F_w``, the counts of the demonstrations minus those the soft-optimal policy expects
+from the same starts (feature matching: at the optimum they are equal). :func:`maxent_ioc`
+minimises it by L-BFGS (scipy). The model ``P`` is given: with unknown dynamics,
+:mod:`dagger_gym.trainers` alternates this solver with learning ``P`` (Algorithm 5.4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+from scipy.special import logsumexp
+
+__all__ = [
+    "IOCResult",
+    "check_features",
+    "demonstration_counts",
+    "expected_counts",
+    "maxent_ioc",
+    "soft_value_iteration",
+    "visitation",
+]
+
+
+def check_features(P: np.ndarray, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``P`` (S, A, S) and ``features`` (S, A, K) as float arrays, or a ValueError naming them."""
+    P = np.asarray(P, dtype=np.float64)
+    features = np.asarray(features, dtype=np.float64)
+    if P.ndim != 3 or P.shape[0] != P.shape[2]:
+        raise ValueError(f"P must be (S, A, S), got shape {P.shape}.")
+    if not np.allclose(P.sum(axis=2), 1.0, atol=1e-8) or np.any(P < 0):
+        raise ValueError("every row P[s, a] must be a distribution over next states.")
+    if features.ndim != 3 or features.shape[:2] != P.shape[:2]:
+        raise ValueError(
+            f"features must be (S, A, K) with (S, A) = {P.shape[:2]}, got {features.shape}."
+        )
+    return P, features
+
+
+def soft_value_iteration(
+    P: np.ndarray, cost: np.ndarray, horizon: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The soft Bellman backup over a finite horizon (module docstring).
+
+    Args:
+        P: Transitions (S, A, S).
+        cost: ``c(s, a)`` (S, A).
+        horizon: H.
+
+    Returns:
+        ``(Q, V, policy)``: Q (H, S, A), V (H + 1, S) with V[H] = 0, and the soft-optimal
+        policy (H, S, A), each row a distribution over actions.
+    """
+    n_states, n_actions = cost.shape
+    Q = np.empty((horizon, n_states, n_actions))
+    V = np.zeros((horizon + 1, n_states))
+    for t in range(horizon - 1, -1, -1):
+        Q[t] = cost + P @ V[t + 1]
+        V[t] = -logsumexp(-Q[t], axis=1)
+    policy = np.exp(V[:-1, :, None] - Q)
+    return Q, V, policy
+
+
+def visitation(P: np.ndarray, policy: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """``sum_t P(s_t = s, a_t = a)`` (S, A) of a time-varying policy (H, S, A) from ``start``."""
+    visits = np.asarray(start, dtype=np.float64)
+    total = np.zeros(policy.shape[1:])
+    for t in range(len(policy)):
+        joint = visits[:, None] * policy[t]
+        total += joint
+        visits = np.einsum("sa,sat->t", joint, P)
+    return total
+
+
+def expected_counts(
+    P: np.ndarray, policy: np.ndarray, features: np.ndarray, start: np.ndarray
+) -> np.ndarray:
+    """The feature counts ``sum_t E[f(s_t, a_t)]`` of a time-varying policy from ``start``.
+
+    Args:
+        P: Transitions (S, A, S).
+        policy: (H, S, A) distributions over actions.
+        features: (S, A, K).
+        start: The distribution of s_0 (S,).
+    """
+    return np.asarray(np.einsum("sa,sak->k", visitation(P, policy, start), features))
+
+
+def demonstration_counts(
+    features: np.ndarray, states: np.ndarray, actions: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The mean feature counts of trajectories and their start distribution.
+
+    Args:
+        features: (S, A, K).
+        states: (N, H) state indices of N trajectories of H steps.
+        actions: (N, H) their actions.
+
+    Returns:
+        ``(counts (K,), start (S,))``.
+    """
+    states = np.asarray(states, dtype=np.int64)
+    actions = np.asarray(actions, dtype=np.int64)
+    if states.ndim != 2 or states.shape != actions.shape or not len(states):
+        raise ValueError(
+            f"states and actions must be (N, H) arrays of one shape, N >= 1; got "
+            f"{states.shape} and {actions.shape}."
+        )
+    counts = features[states, actions].sum(axis=1).mean(axis=0)
+    start = np.bincount(states[:, 0], minlength=features.shape[0]) / len(states)
+    return counts, start
+
+
+@dataclass
+class IOCResult:
+    """What an IOC solver found.
+
+    Attributes:
+        weights: w (K,).
+        policy: The policy the model and w give (H, S, A).
+        feature_error: ``||counts(policy) - counts(demonstrations)||`` (epsilon_ioc).
+        objective: The final objective (the entropy dual, or the margin objective).
+        iterations: The solver's iterations.
+    """
+
+    weights: np.ndarray
+    policy: np.ndarray
+    feature_error: float
+    objective: float
+    iterations: int
+
+
+def maxent_ioc(
+    P: np.ndarray,
+    features: np.ndarray,
+    states: np.ndarray,
+    actions: np.ndarray,
+    l2: float = 1e-6,
+    max_iterations: int = 500,
+    initial_weights: np.ndarray | None = None,
+) -> IOCResult:
+    """Maximum (causal) entropy IOC: the w whose soft-optimal policy explains the trajectories.
+
+    Minimises the maximum-causal-entropy dual (module docstring) plus ``l2 / 2 ||w||^2`` by
+    L-BFGS, from its exact gradient ``counts(demonstrations) - counts(w) + l2 w``.
+
+    Args:
+        P: The model (S, A, S) the IOC problem is solved in.
+        features: f(s, a) (S, A, K).
+        states: (N, H) the demonstrations' states (H is the horizon).
+        actions: (N, H) their actions.
+        l2: Ridge on w (keeps the optimum finite when the demonstrations are deterministic).
+        max_iterations: L-BFGS iterations.
+        initial_weights: Where to start (default 0); warm starts between rounds.
+
+    Returns:
+        The weights, the soft-optimal policy, the feature-matching error, the objective and
+        the iterations.
+
+    Raises:
+        ValueError: For inconsistent shapes or a model whose rows are not distributions.
+    """
+    P, features = check_features(P, features)
+    target, start = demonstration_counts(features, states, actions)
+    states, actions = np.asarray(states), np.asarray(actions)
+    horizon = states.shape[1]
+    n_features = features.shape[2]
+    w0 = np.zeros(n_features) if initial_weights is None else np.asarray(initial_weights, float)
+
+    def objective(w: np.ndarray) -> tuple[float, np.ndarray]:
+        _, V, policy = soft_value_iteration(P, features @ w, horizon)
+        dual = float(w @ target - start @ V[0])
+        gradient = target - expected_counts(P, policy, features, start)
+        return dual + 0.5 * l2 * float(w @ w), gradient + l2 * w
+
+    options = {"maxiter": max_iterations, "gtol": 1e-10, "ftol": 1e-14}
+    result = minimize(objective, w0, jac=True, method="L-BFGS-B", options=options)
+    weights = np.asarray(result.x)
+    _, _, policy = soft_value_iteration(P, features @ weights, horizon)
+    error = float(np.linalg.norm(expected_counts(P, policy, features, start) - target))
+    return IOCResult(weights, policy, error, float(result.fun), int(result.nit))

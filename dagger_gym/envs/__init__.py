@@ -28,6 +28,7 @@ FAMILIES = (
     "platformer",
     "pointcloud",
     "quadrotor",
+    "rover",
 )
 """The task families, in registration order."""
 

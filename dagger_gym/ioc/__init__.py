@@ -7,23 +7,28 @@ features ``f(s, a)`` (S, A, K) of a cost linear in them and the demonstrations' 
 actions (N, H).
 """
 
-from dagger_gym.ioc.margin import max_margin_planning, optimal_policy
+from dagger_gym.ioc.margin import max_margin_planning, optimal_policy, value_plan
 from dagger_gym.ioc.maxent import (
+    IOCProblem,
     IOCResult,
     demonstration_counts,
     expected_counts,
     maxent_ioc,
+    maxent_ioc_problems,
     soft_value_iteration,
     visitation,
 )
 
 __all__ = [
+    "IOCProblem",
     "IOCResult",
     "demonstration_counts",
     "expected_counts",
     "max_margin_planning",
     "maxent_ioc",
+    "maxent_ioc_problems",
     "optimal_policy",
     "soft_value_iteration",
+    "value_plan",
     "visitation",
 ]

@@ -25,15 +25,39 @@ from dagger_gym.ioc.maxent import (
     visitation,
 )
 
-__all__ = ["max_margin_planning", "optimal_policy"]
+__all__ = ["max_margin_planning", "optimal_policy", "value_plan"]
 
 
-def optimal_policy(P: np.ndarray, cost: np.ndarray, horizon: int) -> np.ndarray:
-    """The optimal finite-horizon policy of ``cost`` (S, A) as one-hot rows (H, S, A)."""
-    _, actions = value_iteration(P, cost, horizon=horizon)
+def optimal_policy(
+    P: np.ndarray, cost: np.ndarray, horizon: int, terminal: np.ndarray | None = None
+) -> np.ndarray:
+    """The optimal finite-horizon policy of ``cost`` (S, A) as one-hot rows (H, S, A).
+
+    ``terminal`` is a known cost of ending in each state (S,), V[H] (default 0).
+    """
+    return value_plan(P, cost, horizon, terminal)[1]
+
+
+def value_plan(
+    P: np.ndarray, cost: np.ndarray, horizon: int, terminal: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Finite-horizon value iteration with a terminal cost.
+
+    Returns:
+        ``(V (H + 1, S), policy)``, the policy one-hot (H, S, A), ties to the lowest action.
+    """
+    if terminal is None:
+        V, actions = value_iteration(P, cost, horizon=horizon)
+    else:
+        V = np.zeros((horizon + 1, cost.shape[0]))
+        V[horizon] = terminal
+        actions = np.empty((horizon, cost.shape[0]), dtype=np.int64)
+        for t in range(horizon - 1, -1, -1):
+            Q = cost + P @ V[t + 1]
+            V[t], actions[t] = Q.min(axis=1), Q.argmin(axis=1)
     policy = np.zeros((horizon, *cost.shape))
     np.put_along_axis(policy, actions[..., None], 1.0, axis=2)
-    return policy
+    return V, policy
 
 
 def max_margin_planning(
@@ -46,6 +70,7 @@ def max_margin_planning(
     steps: int = 300,
     learning_rate: float = 1.0,
     initial_weights: np.ndarray | None = None,
+    terminal: np.ndarray | None = None,
 ) -> IOCResult:
     """Max-margin planning by subgradient descent (module docstring).
 
@@ -59,6 +84,7 @@ def max_margin_planning(
         steps: Subgradient steps.
         learning_rate: The first step's size (then divided by sqrt(k)).
         initial_weights: Where to start (default 0).
+        terminal: A known terminal cost per state (S,).
 
     Returns:
         The best weights found, the optimal policy of their cost (one-hot), the feature
@@ -77,15 +103,27 @@ def max_margin_planning(
     best_w, best_objective = w.copy(), np.inf
     for k in range(1, steps + 1):
         cost = features @ w
-        plan = optimal_policy(P, cost - loss, horizon)
+        plan = optimal_policy(P, cost - loss, horizon, terminal)
         mu = visitation(P, plan, start)
-        value = float(np.sum((cost - loss) * mu))
+        value = float(np.sum((cost - loss) * mu)) + _terminal_value(P, plan, start, terminal)
         objective = 0.5 * l2 * float(w @ w) + float(w @ target) - value
         if objective < best_objective:
             best_w, best_objective = w.copy(), objective
         gradient = l2 * w + target - np.einsum("sa,sak->k", mu, features)
         w = w - learning_rate / np.sqrt(k) * gradient
-    policy = optimal_policy(P, features @ best_w, horizon)
+    policy = optimal_policy(P, features @ best_w, horizon, terminal)
     counts = np.einsum("sa,sak->k", visitation(P, policy, start), features)
     error = float(np.linalg.norm(counts - target))
     return IOCResult(best_w, policy, error, best_objective, steps)
+
+
+def _terminal_value(
+    P: np.ndarray, policy: np.ndarray, start: np.ndarray, terminal: np.ndarray | None
+) -> float:
+    """The expected terminal cost of a policy from ``start`` (0 without one)."""
+    if terminal is None:
+        return 0.0
+    visits = np.asarray(start, dtype=np.float64)
+    for t in range(len(policy)):
+        visits = np.einsum("sa,sat->t", visits[:, None] * policy[t], P)
+    return float(visits @ terminal)

@@ -28,11 +28,13 @@ from scipy.optimize import minimize
 from scipy.special import logsumexp
 
 __all__ = [
+    "IOCProblem",
     "IOCResult",
     "check_features",
     "demonstration_counts",
     "expected_counts",
     "maxent_ioc",
+    "maxent_ioc_problems",
     "soft_value_iteration",
     "visitation",
 ]
@@ -54,7 +56,7 @@ def check_features(P: np.ndarray, features: np.ndarray) -> tuple[np.ndarray, np.
 
 
 def soft_value_iteration(
-    P: np.ndarray, cost: np.ndarray, horizon: int
+    P: np.ndarray, cost: np.ndarray, horizon: int, terminal: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The soft Bellman backup over a finite horizon (module docstring).
 
@@ -62,14 +64,17 @@ def soft_value_iteration(
         P: Transitions (S, A, S).
         cost: ``c(s, a)`` (S, A).
         horizon: H.
+        terminal: A known cost of ending in each state (S,), V[H] (default 0).
 
     Returns:
-        ``(Q, V, policy)``: Q (H, S, A), V (H + 1, S) with V[H] = 0, and the soft-optimal
-        policy (H, S, A), each row a distribution over actions.
+        ``(Q, V, policy)``: Q (H, S, A), V (H + 1, S) with V[H] the terminal cost, and the
+        soft-optimal policy (H, S, A), each row a distribution over actions.
     """
     n_states, n_actions = cost.shape
     Q = np.empty((horizon, n_states, n_actions))
     V = np.zeros((horizon + 1, n_states))
+    if terminal is not None:
+        V[horizon] = terminal
     for t in range(horizon - 1, -1, -1):
         Q[t] = cost + P @ V[t + 1]
         V[t] = -logsumexp(-Q[t], axis=1)
@@ -146,6 +151,32 @@ class IOCResult:
     iterations: int
 
 
+@dataclass
+class IOCProblem:
+    """One model (a map, a site) and the demonstrations seen in it; w is shared across them.
+
+    Attributes:
+        P: The model (S, A, S).
+        features: f(s, a) (S, A, K).
+        states: (N, H) the demonstrations' states.
+        actions: (N, H) their actions.
+        terminal: A known terminal cost per state (S,), or None.
+    """
+
+    P: np.ndarray
+    features: np.ndarray
+    states: np.ndarray
+    actions: np.ndarray
+    terminal: np.ndarray | None = None
+
+    def checked(self) -> IOCProblem:
+        """The problem with float arrays, or a ValueError naming what does not fit."""
+        P, features = check_features(self.P, self.features)
+        states, actions = np.asarray(self.states), np.asarray(self.actions)
+        demonstration_counts(features, states, actions)  # checks their shapes
+        return IOCProblem(P, features, states, actions, self.terminal)
+
+
 def maxent_ioc(
     P: np.ndarray,
     features: np.ndarray,
@@ -154,11 +185,13 @@ def maxent_ioc(
     l2: float = 1e-6,
     max_iterations: int = 500,
     initial_weights: np.ndarray | None = None,
+    terminal: np.ndarray | None = None,
 ) -> IOCResult:
     """Maximum (causal) entropy IOC: the w whose soft-optimal policy explains the trajectories.
 
     Minimises the maximum-causal-entropy dual (module docstring) plus ``l2 / 2 ||w||^2`` by
-    L-BFGS, from its exact gradient ``counts(demonstrations) - counts(w) + l2 w``.
+    L-BFGS, from its exact gradient ``counts(demonstrations) - counts(w) + l2 w``. One model;
+    :func:`maxent_ioc_problems` shares w across several (maps).
 
     Args:
         P: The model (S, A, S) the IOC problem is solved in.
@@ -168,6 +201,7 @@ def maxent_ioc(
         l2: Ridge on w (keeps the optimum finite when the demonstrations are deterministic).
         max_iterations: L-BFGS iterations.
         initial_weights: Where to start (default 0); warm starts between rounds.
+        terminal: A known terminal cost per state (S,) (e.g. not reaching a goal).
 
     Returns:
         The weights, the soft-optimal policy, the feature-matching error, the objective and
@@ -176,22 +210,56 @@ def maxent_ioc(
     Raises:
         ValueError: For inconsistent shapes or a model whose rows are not distributions.
     """
-    P, features = check_features(P, features)
-    target, start = demonstration_counts(features, states, actions)
-    states, actions = np.asarray(states), np.asarray(actions)
-    horizon = states.shape[1]
-    n_features = features.shape[2]
+    problem = IOCProblem(P, features, states, actions, terminal)
+    return maxent_ioc_problems([problem], l2, max_iterations, initial_weights)[0]
+
+
+def maxent_ioc_problems(
+    problems: list[IOCProblem],
+    l2: float = 1e-6,
+    max_iterations: int = 500,
+    initial_weights: np.ndarray | None = None,
+) -> list[IOCResult]:
+    """:func:`maxent_ioc` with one w shared by several models (maps, sites).
+
+    The duals, each weighted by its share of the demonstrations, are summed.
+
+    Args:
+        problems: The models and their demonstrations.
+        l2: Ridge on w.
+        max_iterations: L-BFGS iterations.
+        initial_weights: Where to start (default 0).
+
+    Returns:
+        One result per problem (the same weights; its own policy and feature error).
+    """
+    checked = [problem.checked() for problem in problems]
+    if not checked:
+        raise ValueError("give at least one IOCProblem.")
+    n_features = checked[0].features.shape[2]
+    if any(p.features.shape[2] != n_features for p in checked):
+        raise ValueError("every problem's features must have the same K (one w is shared).")
+    totals = np.array([len(p.states) for p in checked], dtype=np.float64)
+    shares = totals / totals.sum()
+    counts = [demonstration_counts(p.features, p.states, p.actions) for p in checked]
     w0 = np.zeros(n_features) if initial_weights is None else np.asarray(initial_weights, float)
 
     def objective(w: np.ndarray) -> tuple[float, np.ndarray]:
-        _, V, policy = soft_value_iteration(P, features @ w, horizon)
-        dual = float(w @ target - start @ V[0])
-        gradient = target - expected_counts(P, policy, features, start)
-        return dual + 0.5 * l2 * float(w @ w), gradient + l2 * w
+        value, gradient = 0.5 * l2 * float(w @ w), l2 * w
+        for share, p, (target, start) in zip(shares, checked, counts, strict=True):
+            horizon = p.states.shape[1]
+            _, V, policy = soft_value_iteration(p.P, p.features @ w, horizon, p.terminal)
+            value += share * float(w @ target - start @ V[0])
+            gradient = gradient + share * (target - expected_counts(p.P, policy, p.features, start))
+        return value, gradient
 
     options = {"maxiter": max_iterations, "gtol": 1e-10, "ftol": 1e-14}
     result = minimize(objective, w0, jac=True, method="L-BFGS-B", options=options)
     weights = np.asarray(result.x)
-    _, _, policy = soft_value_iteration(P, features @ weights, horizon)
-    error = float(np.linalg.norm(expected_counts(P, policy, features, start) - target))
-    return IOCResult(weights, policy, error, float(result.fun), int(result.nit))
+    out = []
+    for p, (target, start) in zip(checked, counts, strict=True):
+        horizon = p.states.shape[1]
+        _, _, policy = soft_value_iteration(p.P, p.features @ weights, horizon, p.terminal)
+        error = float(np.linalg.norm(expected_counts(p.P, policy, p.features, start) - target))
+        out.append(IOCResult(weights, policy, error, float(result.fun), int(result.nit)))
+    return out

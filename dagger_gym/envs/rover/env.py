@@ -186,7 +186,7 @@ class RoverEnv(gym.Env[np.ndarray, np.int64]):
                 self.transition_matrix(index=index), cost, self.horizon, self.terminal_cost(index)
             )
             cache[index] = (V, policy.argmax(axis=2))
-        return cache[index]  # type: ignore[no-any-return]
+        return cache[index]
 
     # ------------------------------------------------------------------ the episode
     def _observe(self) -> np.ndarray:

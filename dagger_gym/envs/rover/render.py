@@ -32,13 +32,17 @@ def _centre(cell: int, width: int) -> tuple[int, int]:
     return row * CELL + CELL // 2, column * CELL + CELL // 2
 
 
-def _disc(image: np.ndarray, centre: tuple[int, int], radius: int, colour: tuple) -> None:
+def _disc(
+    image: np.ndarray, centre: tuple[int, int], radius: int, colour: tuple[int, int, int]
+) -> None:
     rows, columns = np.ogrid[: image.shape[0], : image.shape[1]]
     inside = (rows - centre[0]) ** 2 + (columns - centre[1]) ** 2 <= radius**2
     image[inside] = colour
 
 
-def _line(image: np.ndarray, a: tuple[int, int], b: tuple[int, int], colour: tuple) -> None:
+def _line(
+    image: np.ndarray, a: tuple[int, int], b: tuple[int, int], colour: tuple[int, int, int]
+) -> None:
     n = max(abs(b[0] - a[0]), abs(b[1] - a[1]), 1)
     for k in range(n + 1):
         r = round(a[0] + (b[0] - a[0]) * k / n)

@@ -11,6 +11,7 @@ from dagger_gym.trainers.algorithms.searn import SEARN
 from dagger_gym.trainers.algorithms.smile import SMILe
 from dagger_gym.trainers.files.serialization import ModelFileError
 from dagger_gym.trainers.imitation.base import ImitationAlgorithm
+from dagger_gym.trainers.ioc import BatchIOC, DAggerIOC, OracleIOC
 from dagger_gym.trainers.loop.rounds import RoundAlgorithm
 from dagger_gym.trainers.structured import StructuredDAgger
 from dagger_gym.trainers.sysid import (
@@ -39,6 +40,9 @@ ALGOS: dict[str, type[RoundAlgorithm]] = {
     "dagger-subspace": DAggerSubspaceID,
     "batch-subspace": BatchSubspaceID,
     "dagger-compression": DAggerModelCompression,
+    "dagger-ioc": DAggerIOC,
+    "batch-ioc": BatchIOC,
+    "oracle-ioc": OracleIOC,
 }
 """Algorithm names (as in ``dagger-gym train --algo NAME``) to trainer classes, every one on
 the one round loop (:class:`~dagger_gym.trainers.loop.rounds.RoundAlgorithm`). The
@@ -46,7 +50,8 @@ system-identification trainers (reference §4.3) learn a dynamics model and solv
 in it (``dagger-subspace`` and ``batch-subspace``, §5.2, from histories when the observation
 is not the state; ``dagger-compression``, §5.4, a time-varying linear model of a known
 simulator fitted where its controllers fly); ``optimistic-sysid`` (§5.1-5.2) learns a
-finite MDP by optimistic exploration.
+finite MDP by optimistic exploration; ``dagger-ioc``, ``batch-ioc`` and ``oracle-ioc`` (§5.3,
+Algorithm 5.4) learn a cost by inverse optimal control while the dynamics are learned.
 :class:`StructuredDAgger` (Algorithm 4.2, inference machines on graphs) runs the same loop on
 graphs rather than an env, so it has no name here: the command line trains on envs
 (``DaggerGym/PointCloud-v0`` is the same task as an env, for the imitation trainers)."""
@@ -57,9 +62,11 @@ __all__ = [
     "SEARN",
     "AbbeelSysID",
     "AggreVaTe",
+    "BatchIOC",
     "BatchSubspaceID",
     "BatchSysID",
     "DAgger",
+    "DAggerIOC",
     "DAggerModelCompression",
     "DAggerSubspaceID",
     "DAggerSysID",
@@ -69,6 +76,7 @@ __all__ = [
     "MixtureTrainer",
     "ModelFileError",
     "OptimisticSysID",
+    "OracleIOC",
     "RoundAlgorithm",
     "SMILe",
     "StructuredDAgger",

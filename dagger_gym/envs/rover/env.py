@@ -144,6 +144,21 @@ class RoverEnv(gym.Env[np.ndarray, np.int64]):
         self._science: set[int] = set()
 
     # ------------------------------------------------------------------ maps and models
+    outcome_model_shape = (len(TERRAINS), len(ACTIONS), len(OUTCOMES))
+    """(terrains, actions, outcomes): the shape of a model of the physics a learner may fit."""
+    true_weights = TRUE_WEIGHTS
+    """The true cost's weights (privileged: for evaluating a learner, as the expert uses it)."""
+
+    def expert_value(self, index: int | None = None) -> float:
+        """The expert's expected total cost from the start of the current map (or ``index``)."""
+        index = self.map_index if index is None else int(index)
+        V, _ = self._expert_plan(index)
+        return float(V[0, self.site(index).start])
+
+    def with_split(self, split: str) -> RoverEnv:
+        """The same task (sizes, rocks, horizon) on the maps of another split."""
+        return RoverEnv(split, self.n_maps, self.height, self.width, self.n_rocks, self.horizon)
+
     def site(self, index: int) -> RoverMap:
         """Map ``index`` (0 <= index < n_maps) of this env's split."""
         if not 0 <= int(index) < self.n_maps:

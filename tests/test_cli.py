@@ -12,6 +12,7 @@ import yaml
 from support import run_cli
 
 from dagger_gym.trainers import ALGOS, ImitationAlgorithm, SysIDAlgorithm
+from dagger_gym.trainers.ioc import IOCAlgorithm
 
 
 def test_train_writes_the_whole_run_folder_then_eval_and_plot_read_it(tmp_path):
@@ -162,8 +163,27 @@ def test_every_trainer_is_reachable_from_the_cli(tmp_path, algo):
     assert loaded.predict(np.zeros(4, dtype=np.float32))[0] in (0, 1)
 
 
+IOC = sorted(algo for algo in ALGOS if issubclass(ALGOS[algo], IOCAlgorithm))
+
+
 def test_every_algorithm_is_a_trainer_of_one_family():
-    assert set(IMITATION) | set(SYSID) | {"optimistic-sysid"} == set(ALGOS)
+    assert set(IMITATION) | set(SYSID) | set(IOC) | {"optimistic-sysid"} == set(ALGOS)
+
+
+@pytest.mark.parametrize("algo", IOC)
+def test_every_ioc_trainer_is_reachable_from_the_cli(tmp_path, algo):
+    from dagger_gym.cli import main
+
+    argv = ["train", "--algo", algo, "--env", "DaggerGym/Rover-v0", "--n-timesteps", "200"]
+    overrides = ["n_demonstrations=10", "transitions_per_round=100", "env_kwargs={n_maps: 3}"]
+    assert (
+        main([*argv, "--log-folder", str(tmp_path), "--verbose", "0", "--hyperparams", *overrides])
+        == 0
+    )
+    (model_file,) = (tmp_path / algo).rglob("model.zip")
+    assert (model_file.parent / "dataset.npz").exists()
+    loaded = ALGOS[algo].load(model_file, "DaggerGym/Rover-v0", env_kwargs={"n_maps": 3})
+    assert loaded.num_timesteps == 200 and loaded.weights is not None
 
 
 def test_optimistic_sysid_is_reachable_from_the_cli(tmp_path):

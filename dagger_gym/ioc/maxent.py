@@ -24,8 +24,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize
-from scipy.special import logsumexp
 
 __all__ = [
     "IOCProblem",
@@ -70,6 +68,8 @@ def soft_value_iteration(
         ``(Q, V, policy)``: Q (H, S, A), V (H + 1, S) with V[H] the terminal cost, and the
         soft-optimal policy (H, S, A), each row a distribution over actions.
     """
+    from scipy.special import logsumexp  # scipy loads on first use, not with the trainers
+
     n_states, n_actions = cost.shape
     Q = np.empty((horizon, n_states, n_actions))
     V = np.zeros((horizon + 1, n_states))
@@ -233,6 +233,8 @@ def maxent_ioc_problems(
     Returns:
         One result per problem (the same weights; its own policy and feature error).
     """
+    from scipy.optimize import minimize
+
     checked = [problem.checked() for problem in problems]
     if not checked:
         raise ValueError("give at least one IOCProblem.")

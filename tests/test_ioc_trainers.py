@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from dagger_gym.envs.rover import OUTCOME_PROBABILITIES, RoverEnv
+from dagger_gym.envs.rover import RoverEnv
 from dagger_gym.trainers import ALGOS, BatchIOC, DAggerIOC, ModelFileError, OracleIOC
 
 ROVER = "DaggerGym/Rover-v0"
@@ -55,7 +55,6 @@ def test_batch_keeps_the_demonstrations_model_and_oracle_the_true_one():
     oracle = _trainer(OracleIOC).learn(200)
     env = RoverEnv(n_maps=3)
     np.testing.assert_allclose(oracle._problems()[0].P, env.transition_matrix(index=0))
-    assert np.allclose(OUTCOME_PROBABILITIES.sum(axis=1), 1.0)
 
 
 def test_a_killed_run_resumes_from_its_pickle_free_files(tmp_path):

@@ -9,7 +9,6 @@ from gymnasium.utils.env_checker import check_env as gymnasium_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from dagger_gym.envs.rover import OUTCOME_PROBABILITIES, TRUE_WEIGHTS, RoverEnv, make_map
-from dagger_gym.envs.rover.maps import outcome_cells
 from dagger_gym.ioc import IOCProblem, maxent_ioc_problems
 
 
@@ -43,8 +42,7 @@ def test_the_model_is_the_physics_the_env_samples():
         env.step(1)  # east
         counts[env.state] += 1
     np.testing.assert_allclose(counts / 3000, P[cell, 1], atol=0.03)
-    destinations = outcome_cells(rover_map)
-    assert destinations[cell, 1, 3] == cell  # a stall stays
+    assert rover_map.destinations[cell, 1, 3] == cell  # a stall stays
 
 
 def test_the_expert_reaches_the_goal_on_every_site_and_does_not_sit_on_rocks():

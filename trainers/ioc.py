@@ -39,7 +39,7 @@ import numpy as np
 from dagger_gym.ioc import (
     IOCProblem,
     OutcomeModel,
-    max_margin_planning,
+    max_margin_planning_problems,
     maxent_ioc_problems,
     value_plan,
 )
@@ -122,6 +122,8 @@ class IOCAlgorithm(ModelBasedAlgorithm):
         self.dataset = Transitions(1, 1)  # (terrain, action, outcome, step) of each move
         self.weights: np.ndarray | None = None
         self.plans: dict[int, np.ndarray] = {}
+        self._solved_counts: np.ndarray | None = None  # the model counts the weights solve
+        self._feature_error = float("nan")
         self.observation_space = None if self.env is None else self.env.observation_space
         self.action_space = None if self.env is None else self.env.action_space
         if self.env is not None:
@@ -179,6 +181,13 @@ class IOCAlgorithm(ModelBasedAlgorithm):
         _, policy = value_plan(P, site.features @ weights, task.horizon, task.terminal_cost(index))
         return policy
 
+    def _training_plan(self, index: int) -> np.ndarray:
+        """Training site ``index``'s plan under the current weights (solved once per solve)."""
+        assert self.weights is not None
+        if index not in self.plans:
+            self.plans[index] = self._plan_site(self.task, index, self.weights)
+        return self.plans[index]
+
     def _collect_round(self, target: int) -> CollectedRound:
         """Run the current plans on the training sites (round 1: after the first solve)."""
         if self.weights is None:
@@ -191,7 +200,7 @@ class IOCAlgorithm(ModelBasedAlgorithm):
         while len(rows["step"]) < size:
             index = int(rng.integers(task.n_maps))
             env.reset(seed=int(rng.integers(2**31 - 1)), options={"map": index})
-            plan = self.plans.setdefault(index, self._plan_site(task, index, self.weights))
+            plan = self._training_plan(index)
             for t in range(task.horizon):
                 action = int(plan[t, task.state].argmax())
                 _, _, terminated, truncated, info = env.step(action)
@@ -239,26 +248,24 @@ class IOCAlgorithm(ModelBasedAlgorithm):
         return out
 
     def _solve(self) -> dict[str, float]:
-        """IOC in the current model (warm-started), then each site's plan under its cost."""
+        """IOC in the current model (warm-started); the sites' plans follow its weights.
+
+        A model that has not changed since the last solve (BatchIOC's and OracleIOC's after
+        their first) keeps its weights: the same problem would be solved again.
+        """
+        counts = self.model.counts
+        solved = self._solved_counts
+        if self.weights is not None and solved is not None and np.array_equal(counts, solved):
+            return {"feature_error": self._feature_error}
         problems = self._problems()
-        if self.solver == "maxent":
-            results = maxent_ioc_problems(problems, self.l2, initial_weights=self.weights)
-        else:
-            results = [
-                max_margin_planning(
-                    p.P, p.features, p.states, p.actions, l2=self.l2, terminal=p.terminal,
-                    initial_weights=self.weights,
-                )
-                for p in problems
-            ]  # fmt: skip
-            mean = np.mean([r.weights for r in results], axis=0)
-            results = [r.__class__(mean, r.policy, r.feature_error, r.objective, r.iterations)
-                       for r in results]  # fmt: skip
+        solve = maxent_ioc_problems if self.solver == "maxent" else max_margin_planning_problems
+        results = solve(problems, self.l2, initial_weights=self.weights)
         self.weights = results[0].weights
         self.plans = {}
         shares = np.array([len(p.states) for p in problems], dtype=np.float64)
-        error = float(np.average([r.feature_error for r in results], weights=shares))
-        return {"feature_error": error}
+        self._feature_error = float(np.average([r.feature_error for r in results], weights=shares))
+        self._solved_counts = counts.copy()
+        return {"feature_error": self._feature_error}
 
     def _cost_ratio(self, task: Any) -> float:
         assert self.weights is not None
@@ -268,7 +275,10 @@ class IOCAlgorithm(ModelBasedAlgorithm):
             P = task.transition_matrix(None, index)
             cost = site.features @ task.true_weights
             terminal = task.terminal_cost(index)
-            policy = self._plan_site(task, index, self.weights)
+            if task is self.task:
+                policy = self._training_plan(index)
+            else:
+                policy = self._plan_site(task, index, self.weights)
             total += policy_cost(P, cost, policy, terminal, site.start)
             expert += float(task.expert_value(index))
         return total / expert

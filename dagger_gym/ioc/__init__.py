@@ -9,7 +9,12 @@ actions (N, H); :func:`maxent_ioc_problems` shares w across several models (maps
 unknown dynamics (Algorithm 5.4, :mod:`dagger_gym.trainers`) updates each round.
 """
 
-from dagger_gym.ioc.margin import max_margin_planning, optimal_policy, value_plan
+from dagger_gym.ioc.margin import (
+    max_margin_planning,
+    max_margin_planning_problems,
+    optimal_policy,
+    value_plan,
+)
 from dagger_gym.ioc.maxent import (
     IOCProblem,
     IOCResult,
@@ -29,6 +34,7 @@ __all__ = [
     "demonstration_counts",
     "expected_counts",
     "max_margin_planning",
+    "max_margin_planning_problems",
     "maxent_ioc",
     "maxent_ioc_problems",
     "optimal_policy",

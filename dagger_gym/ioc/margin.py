@@ -19,13 +19,14 @@ import numpy as np
 
 from dagger_gym.control.mdp import value_iteration
 from dagger_gym.ioc.maxent import (
+    IOCProblem,
     IOCResult,
-    check_features,
-    demonstration_counts,
+    expected_counts,
+    prepare_problems,
     visitation,
 )
 
-__all__ = ["max_margin_planning", "optimal_policy", "value_plan"]
+__all__ = ["max_margin_planning", "max_margin_planning_problems", "optimal_policy", "value_plan"]
 
 
 def optimal_policy(
@@ -72,7 +73,9 @@ def max_margin_planning(
     initial_weights: np.ndarray | None = None,
     terminal: np.ndarray | None = None,
 ) -> IOCResult:
-    """Max-margin planning by subgradient descent (module docstring).
+    """Max-margin planning by subgradient descent (module docstring), in one model.
+
+    :func:`max_margin_planning_problems` shares w across several (maps).
 
     Args:
         P: The model (S, A, S).
@@ -93,28 +96,54 @@ def max_margin_planning(
     Raises:
         ValueError: For inconsistent shapes or a model whose rows are not distributions.
     """
-    P, features = check_features(P, features)
-    target, start = demonstration_counts(features, states, actions)
-    horizon = np.asarray(states).shape[1]
-    taken = np.zeros(features.shape[:2], dtype=bool)
-    taken[np.asarray(states), np.asarray(actions)] = True
-    loss = np.where(taken, 0.0, float(margin))
-    w = np.zeros(features.shape[2]) if initial_weights is None else np.array(initial_weights)
+    problem = IOCProblem(P, features, states, actions, terminal)
+    return max_margin_planning_problems(
+        [problem], l2, margin, steps, learning_rate, initial_weights
+    )[0]
+
+
+def max_margin_planning_problems(
+    problems: list[IOCProblem],
+    l2: float = 1e-2,
+    margin: float = 1.0,
+    steps: int = 300,
+    learning_rate: float = 1.0,
+    initial_weights: np.ndarray | None = None,
+) -> list[IOCResult]:
+    """:func:`max_margin_planning` with one w shared by several models (maps, sites).
+
+    The objectives, each weighted by its share of the demonstrations, are summed.
+
+    Returns:
+        One result per problem (the same weights; its own plan and feature error).
+    """
+    checked, shares, counts = prepare_problems(problems)
+    losses = []
+    for p in checked:
+        taken = np.zeros(p.features.shape[:2], dtype=bool)
+        taken[p.states, p.actions] = True
+        losses.append(np.where(taken, 0.0, float(margin)))
+    n_features = checked[0].features.shape[2]
+    w = np.zeros(n_features) if initial_weights is None else np.array(initial_weights, float)
     best_w, best_objective = w.copy(), np.inf
     for k in range(1, steps + 1):
-        cost = features @ w
-        plan = optimal_policy(P, cost - loss, horizon, terminal)
-        mu = visitation(P, plan, start)
-        value = float(np.sum((cost - loss) * mu)) + _terminal_value(P, plan, start, terminal)
-        objective = 0.5 * l2 * float(w @ w) + float(w @ target) - value
+        objective, gradient = 0.5 * l2 * float(w @ w), l2 * w
+        for share, p, (target, start), loss in zip(shares, checked, counts, losses, strict=True):
+            cost = p.features @ w - loss
+            plan = optimal_policy(p.P, cost, p.states.shape[1], p.terminal)
+            mu = visitation(p.P, plan, start)
+            value = float(np.sum(cost * mu)) + _terminal_value(p.P, plan, start, p.terminal)
+            objective += share * (float(w @ target) - value)
+            gradient = gradient + share * (target - np.einsum("sa,sak->k", mu, p.features))
         if objective < best_objective:
             best_w, best_objective = w.copy(), objective
-        gradient = l2 * w + target - np.einsum("sa,sak->k", mu, features)
         w = w - learning_rate / np.sqrt(k) * gradient
-    policy = optimal_policy(P, features @ best_w, horizon, terminal)
-    counts = np.einsum("sa,sak->k", visitation(P, policy, start), features)
-    error = float(np.linalg.norm(counts - target))
-    return IOCResult(best_w, policy, error, best_objective, steps)
+    results = []
+    for p, (target, start) in zip(checked, counts, strict=True):
+        policy = optimal_policy(p.P, p.features @ best_w, p.states.shape[1], p.terminal)
+        error = float(np.linalg.norm(expected_counts(p.P, policy, p.features, start) - target))
+        results.append(IOCResult(best_w, policy, error, best_objective, steps))
+    return results
 
 
 def _terminal_value(

@@ -33,6 +33,7 @@ __all__ = [
     "expected_counts",
     "maxent_ioc",
     "maxent_ioc_problems",
+    "prepare_problems",
     "soft_value_iteration",
     "visitation",
 ]
@@ -177,6 +178,25 @@ class IOCProblem:
         return IOCProblem(P, features, states, actions, self.terminal)
 
 
+def prepare_problems(
+    problems: list[IOCProblem],
+) -> tuple[list[IOCProblem], np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+    """Checked problems, each one's share of the demonstrations, and their counts and starts.
+
+    Raises:
+        ValueError: For no problem, a problem that does not fit, or features of other K.
+    """
+    checked = [problem.checked() for problem in problems]
+    if not checked:
+        raise ValueError("give at least one IOCProblem.")
+    n_features = checked[0].features.shape[2]
+    if any(p.features.shape[2] != n_features for p in checked):
+        raise ValueError("every problem's features must have the same K (one w is shared).")
+    totals = np.array([len(p.states) for p in checked], dtype=np.float64)
+    counts = [demonstration_counts(p.features, p.states, p.actions) for p in checked]
+    return checked, totals / totals.sum(), counts
+
+
 def maxent_ioc(
     P: np.ndarray,
     features: np.ndarray,
@@ -235,15 +255,8 @@ def maxent_ioc_problems(
     """
     from scipy.optimize import minimize
 
-    checked = [problem.checked() for problem in problems]
-    if not checked:
-        raise ValueError("give at least one IOCProblem.")
+    checked, shares, counts = prepare_problems(problems)
     n_features = checked[0].features.shape[2]
-    if any(p.features.shape[2] != n_features for p in checked):
-        raise ValueError("every problem's features must have the same K (one w is shared).")
-    totals = np.array([len(p.states) for p in checked], dtype=np.float64)
-    shares = totals / totals.sum()
-    counts = [demonstration_counts(p.features, p.states, p.actions) for p in checked]
     w0 = np.zeros(n_features) if initial_weights is None else np.asarray(initial_weights, float)
 
     def objective(w: np.ndarray) -> tuple[float, np.ndarray]:

@@ -183,12 +183,21 @@ class SubspaceModel:
 
     # ------------------------------------------------------------------ data
     def _windows(
-        self, x: np.ndarray, u: np.ndarray, x_next: np.ndarray, steps: np.ndarray
+        self,
+        x: np.ndarray,
+        u: np.ndarray,
+        x_next: np.ndarray,
+        steps: np.ndarray,
+        need_future: bool = True,
     ) -> np.ndarray:
+        """The window vectors of every episode in these rows.
+
+        With ``need_future=False`` only one step ahead is needed (the online loss).
+        """
         out = [np.zeros((0, self.layout.size))]
         for part in segments(x, x_next, steps):
             z = np.vstack([x[part], x_next[part][-1:]])
-            out.append(self.layout.windows(z, u[part], self.control_pad))
+            out.append(self.layout.windows(z, u[part], self.control_pad, need_future))
         return np.vstack(out)
 
     def update(self, x: Any, u: Any, x_next: Any, t: Any) -> None:
@@ -258,22 +267,13 @@ class SubspaceModel:
         x, u, x_next, steps = self._check(x, u, x_next, t)
         if self.latent_dim == 0 or len(x) == 0:
             return float("nan")
-        w = self._windows_one_step(x, u, x_next, steps)
+        w = self._windows(x, u, x_next, steps, need_future=False)
         L = self.layout
         phi = self.latent(w[:, : L.h])
         a = w[:, L.u.start : L.u.start + L.na]
         z_next = w[:, L.F.start : L.F.start + L.nz]
         predicted = (phi @ self.A.T + a @ self.B.T + self.c) @ self.C.T + self.d
         return float(np.mean(np.sum((z_next - predicted) ** 2, axis=1)))
-
-    def _windows_one_step(
-        self, x: np.ndarray, u: np.ndarray, x_next: np.ndarray, steps: np.ndarray
-    ) -> np.ndarray:
-        out = [np.zeros((0, self.layout.size))]
-        for part in segments(x, x_next, steps):
-            z = np.vstack([x[part], x_next[part][-1:]])
-            out.append(self.layout.windows(z, u[part], self.control_pad, need_future=False))
-        return np.vstack(out)
 
     def controller(self, task: ControlTask) -> HistoryController:
         """LQR in the latent model for the task's observation cost (module docstring, 4).

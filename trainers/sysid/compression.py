@@ -72,9 +72,11 @@ class DAggerModelCompression(SysIDAlgorithm):
         exploration_kwargs: dict[str, Any] | None = None,
         **kwargs: Any,
     ) -> None:
-        if not (isinstance(control_noise, int | float) and np.isfinite(control_noise)):
-            raise ValueError(f"control_noise must be a number >= 0, got {control_noise!r}.")
-        if control_noise < 0:
+        if not (
+            isinstance(control_noise, int | float)
+            and np.isfinite(control_noise)
+            and control_noise >= 0
+        ):
             raise ValueError(f"control_noise must be a number >= 0, got {control_noise!r}.")
         if not (isinstance(policy_fraction, int | float) and 0 <= policy_fraction <= 1):
             raise ValueError(f"policy_fraction must be in [0, 1], got {policy_fraction!r}.")

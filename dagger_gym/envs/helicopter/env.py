@@ -14,6 +14,7 @@ from dagger_gym.envs.cloning import GENERATOR_KEY, generator_state, restore_gene
 from dagger_gym.envs.helicopter.dynamics import advance, orientation_observation
 from dagger_gym.envs.helicopter.expert import expert_for_task, observed_linearization
 from dagger_gym.envs.helicopter.render import HelicopterRenderer
+from dagger_gym.envs.helicopter.sensors import OBSERVATIONS, Sensors, check_noise_scale
 from dagger_gym.envs.helicopter.start import observation_size, reset_options, start_states
 from dagger_gym.envs.helicopter.tasks import (
     FAILURE_STEP_COST,
@@ -26,29 +27,14 @@ from dagger_gym.envs.helicopter.tasks import (
     make_task,
 )
 from dagger_gym.info_keys import TASK_METRICS_KEY
-from dagger_gym.naming import did_you_mean
 
 __all__ = ["ERROR_BOUNDS", "OBSERVATIONS", "HelicopterEnv", "check_noise_scale"]
-
-OBSERVATIONS = ("full", "position_attitude")
-"""What ``HelicopterEnv(observation=...)`` observes: the whole body state, or position and
-attitude only (a GPS and an attitude estimator: no velocities, no rates)."""
-_POSITION_ATTITUDE = (3, 4, 5, 9, 10, 11)
 
 ERROR_BOUNDS = np.array([MAX_VELOCITY_ERROR] * 3 + [MAX_POSITION_ERROR] * 3 + [MAX_RATE_ERROR] * 3)
 """Bounds on ``|obs[:9] - x_ref[:9]|``: velocity, position, rates."""
 MIN_ATTITUDE_COSINE = math.cos(MAX_ATTITUDE_ERROR / 2)
 """``|<q, q_ref>|`` below this: the attitude is more than 30 degrees from the target's."""
 _BOUNDS = ERROR_BOUNDS.tolist()
-
-
-def check_noise_scale(noise_scale: object, name: str = "noise_scale") -> float:
-    """``noise_scale`` as a float, or a ValueError naming it (as ``name``)."""
-    if isinstance(noise_scale, bool) or not isinstance(noise_scale, (int, float, np.number)):
-        raise ValueError(f"{name} must be a number >= 0, got {noise_scale!r}.")
-    if not (math.isfinite(noise_scale) and noise_scale >= 0):
-        raise ValueError(f"{name} must be a finite number >= 0, got {noise_scale!r}.")
-    return float(noise_scale)
 
 
 class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -173,23 +159,15 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         self.task: HelicopterTask = make_task(task, horizon, delay, wind, revolution_time)
         self.observe_pending = bool(observe_pending)
         self._observed = observation_size(self.task, self.observe_pending)
-        if observation not in OBSERVATIONS:
-            raise ValueError(
-                f"observation must be one of {OBSERVATIONS}, got {observation!r}"
-                f"{did_you_mean(str(observation), OBSERVATIONS)}"
-            )
-        self.observation = observation
-        self.sensor_noise = check_noise_scale(sensor_noise, "sensor_noise")
-        body = range(12) if observation == "full" else _POSITION_ATTITUDE
-        self._index = np.array([*body, *range(12, self._observed)], dtype=np.int64)
-        self._noisy = np.arange(len(self._index)) < len(body)
+        self.sensors = Sensors(observation, sensor_noise, self._observed)
+        self.observation, self.sensor_noise = observation, self.sensors.noise
         self.noise_scale = check_noise_scale(noise_scale)
         self.render_mode = render_mode
         self.horizon = self.task.horizon
         self.delay = self.task.delay
         self.expert = expert_for_task(self.task)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (len(self._index),), np.float64)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (self.sensors.size,), np.float64)
         self._renderer = HelicopterRenderer(self.task) if render_mode else None
         # Python lists: the per-step code runs on floats, far cheaper than tiny numpy calls.
         self._frames = self.task.frames.tolist()
@@ -274,12 +252,7 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._sense(), {}
 
     def _sense(self) -> np.ndarray:
-        """What the sensors return of the current state (``observation``, ``sensor_noise``)."""
-        sensed = self._obs[self._index]
-        if self.sensor_noise:
-            noise = self.np_random.standard_normal(len(sensed)) * self.sensor_noise
-            sensed += np.where(self._noisy, noise, 0.0)
-        return sensed
+        return self.sensors.read(self._obs, self.np_random)
 
     def _action(self, action: Any) -> list[float]:
         values = np.asarray(action, dtype=np.float64)
@@ -347,7 +320,7 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         ``t`` defaults to the current step; at ``t = horizon`` the action is the last one.
         """
         t = self._step_index(t, self.horizon, "target")
-        x_ref = self.task.x_ref[t, self._index]
+        x_ref = np.array(self.task.x_ref[t, self.sensors.index])
         return x_ref, self.task.u_ref[min(t, self.horizon - 1)].copy()
 
     def linearize(self, t: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -360,7 +333,7 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         use it: it is LQR on the exact model of the Markov state.
         """
         t = self._step_index(t, self.horizon - 1, "linearize")
-        if self.observation != "full":
+        if not self.sensors.full:
             raise ValueError(
                 f"observation={self.observation!r} sees no velocities or rates: no model of "
                 "the observation alone is linear in it. Learn one from histories "
@@ -375,7 +348,7 @@ class HelicopterEnv(gym.Env[np.ndarray, np.ndarray]):
         In the observation's coordinates (``Q`` is zero on pending actions), for controllers
         solved in a learned model (reference §4.3).
         """
-        weights = self.task.state_weights[self._index]
+        weights = self.task.state_weights[self.sensors.index]
         return np.diag(weights), np.diag(self.task.control_weights)
 
     def render(self) -> np.ndarray | None:

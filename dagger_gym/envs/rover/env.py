@@ -24,7 +24,6 @@ from dagger_gym.envs.rover.maps import (
     TRUE_WEIGHTS,
     RoverMap,
     make_map,
-    outcome_cells,
     transition_matrix,
 )
 from dagger_gym.info_keys import TASK_METRICS_KEY
@@ -142,6 +141,7 @@ class RoverEnv(gym.Env[np.ndarray, np.int64]):
         self._path: list[int] = []
         self._episode_cost = 0.0
         self._science: set[int] = set()
+        self._plans: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # the expert's, per map
 
     # ------------------------------------------------------------------ maps and models
     outcome_model_shape = (len(TERRAINS), len(ACTIONS), len(OUTCOMES))
@@ -193,7 +193,7 @@ class RoverEnv(gym.Env[np.ndarray, np.int64]):
 
     def _expert_plan(self, index: int) -> tuple[np.ndarray, np.ndarray]:
         """Value iteration in the true model with the true cost: (V (H + 1, S), policy)."""
-        cache = self.__dict__.setdefault("_plans", {})
+        cache = self._plans
         if index not in cache:
             rover_map = self.site(index)
             cost = rover_map.features @ TRUE_WEIGHTS
@@ -261,7 +261,7 @@ class RoverEnv(gym.Env[np.ndarray, np.int64]):
         terrain = int(rover_map.terrain[s])
         cost = float(rover_map.features[s, a] @ TRUE_WEIGHTS)
         outcome = int(self.np_random.choice(len(OUTCOMES), p=OUTCOME_PROBABILITIES[terrain]))
-        self.state = int(outcome_cells(rover_map)[s, a, outcome])
+        self.state = int(rover_map.destinations[s, a, outcome])
         if rover_map.rocks[s] >= 0:
             self._science.add(s)
         self.t += 1

@@ -74,6 +74,7 @@ class RoverMap:
         start: The start cell.
         goal: The goal cell (absorbing).
         features: ``(S, A, K)`` f(s, a); zero at the goal.
+        destinations: ``(S, A, O)`` the cell each outcome of each move leads to.
     """
 
     height: int
@@ -83,6 +84,7 @@ class RoverMap:
     start: int
     goal: int
     features: np.ndarray
+    destinations: np.ndarray
 
     @property
     def n_states(self) -> int:
@@ -124,9 +126,10 @@ def make_map(seed: int, height: int = 10, width: int = 10, n_rocks: int = 8) -> 
     has_rock = rocks >= 0
     features[np.flatnonzero(has_rock), :, len(TERRAINS) + rocks[has_rock]] = 1.0
     features[goal] = 0.0
-    for array in (terrain, rocks, features):
+    destinations = _outcome_cells(height, width)
+    for array in (terrain, rocks, features, destinations):
         array.setflags(write=False)
-    return RoverMap(height, width, terrain, rocks, start, goal, features)
+    return RoverMap(height, width, terrain, rocks, start, goal, features, destinations)
 
 
 def _neighbours(height: int, width: int) -> np.ndarray:
@@ -137,10 +140,10 @@ def _neighbours(height: int, width: int) -> np.ndarray:
     return r * width + c
 
 
-def outcome_cells(rover_map: RoverMap) -> np.ndarray:
+def _outcome_cells(height: int, width: int) -> np.ndarray:
     """``(S, A, O)``: the cell each outcome of each move leads to."""
-    step = _neighbours(rover_map.height, rover_map.width)
-    cells = np.arange(rover_map.n_states)
+    step = _neighbours(height, width)
+    cells = np.arange(height * width)
     left, right = np.roll(np.arange(4), 1), np.roll(np.arange(4), -1)  # west of north, ...
     return np.stack([step, step[:, left], step[:, right], np.repeat(cells[:, None], 4, 1)], 2)
 
@@ -167,7 +170,7 @@ def transition_matrix(rover_map: RoverMap, outcome_probabilities: np.ndarray) ->
     if np.any(probabilities < 0) or not np.allclose(probabilities.sum(axis=-1), 1.0):
         raise ValueError("each terrain's outcome probabilities must be a distribution.")
     S = rover_map.n_states
-    destinations = outcome_cells(rover_map)
+    destinations = rover_map.destinations
     per_cell = probabilities[rover_map.terrain]  # (S, A, O)
     P = np.zeros((S, len(ACTIONS), S))
     rows = np.repeat(np.arange(S), len(ACTIONS) * len(OUTCOMES))

@@ -4,7 +4,16 @@ With ``--algo dagger`` the human's keys label every frame while DAgger's mixture
 human in round 1, the learner with probability 1 - beta_i after), as the reference's kart
 experiment had a human steer (Ross, Gordon & Bagnell 2011, §5.1); with ``--algo hg-dagger`` the
 learner drives and the human takes over by holding space, and only those steps are aggregated
-(Kelly et al. 2019). ``--keys-script FILE`` replays keys from a file instead of the keyboard
+(Kelly et al. 2019). With the robot-gated trainers the learner decides when to ask:
+``--algo safe-dagger`` (Zhang & Cho 2017), ``lazy-dagger`` (Hoque et al. 2021) and
+``thrifty-dagger`` (Hoque et al. 2021) let the learner drive while the window shows every frame
+(no keys are read), and ask the human to take over only where their gate fires, the window's
+status line saying why ("TAKE OVER: novelty (the learner asked)"); control returns once the
+learner would act as the human does (SafeDAgger: once its classifier predicts no error),
+and only the states the human drove are aggregated. ``--algo ensemble-dagger`` (Menda et al.
+2019) labels every frame, as DAgger does, and executes the human's action where the learner's
+ensemble is unsure. In round 1 of all four the human drives (the demonstrations the learner
+starts from). ``--keys-script FILE`` replays keys from a file instead of the keyboard
 (:class:`~dagger_gym.experts.ScriptedKeySource`), so that a run works headless with
 ``SDL_VIDEODRIVER=dummy``. The run folder holds what ``train`` writes: ``config.yml``,
 ``command.txt``, ``versions.yml``, ``progress.csv``, ``dataset.npz``, ``model.zip`` and
@@ -32,10 +41,25 @@ PLAYABLE = {
     "hg-dagger": "HG-DAgger: the learner drives; hold space to take over",
     "bc": "BC: you drive; every frame is a demonstration",
     "smile": "SMILe: your keys label every frame; the mixture drives",
+    "safe-dagger": "SafeDAgger: the learner drives and asks you to take over where it would err",
+    "lazy-dagger": (
+        "LazyDAgger: the learner asks you to take over where it would err, until it agrees"
+    ),
+    "thrifty-dagger": (
+        "ThriftyDAgger: the learner drives, asks you to take over where unsure (novelty) or at risk"
+    ),
+    "ensemble-dagger": (
+        "EnsembleDAgger: your keys label every frame; you act where its ensemble is unsure"
+    ),
 }
 """The algorithms a human can be the expert of (those that only ask for the visited states'
 labels: SEARN, AggreVaTe and forward training need a simulated expert's costs-to-go or
 roll-outs), with the line the window shows."""
+
+_GATED = ("safe-dagger", "lazy-dagger", "thrifty-dagger", "ensemble-dagger")
+"""The robot-gated algorithms: the human drives round 1 (the demonstrations they start from)."""
+
+_FIRST_ROUND = "you drive: your demonstrations train the learner's first policy"
 
 
 def add_play_arguments(parser: argparse.ArgumentParser) -> None:
@@ -152,9 +176,10 @@ def run_play(args: argparse.Namespace, overrides: dict[str, Any], run_dir: Path)
         if plot_learning_curve(run_dir, metric, args.algo, args.env) is None:
             print(no_curve_message(run_dir, metric))
     stopped = " (stopped by the human)" if human.stop_requested else ""
+    watched = f" for {human.frames_watched} frames watched" if human.frames_watched else ""
     print(
         f"Run written to {run_dir}: {rounds} round(s){stopped}, {human.labels_given} human "
-        f"labels, {len(model.dataset)} samples aggregated"
+        f"labels{watched}, {len(model.dataset)} samples aggregated"
     )
     return run_dir
 
@@ -206,7 +231,8 @@ def _human_callback(human: Any, algo: str) -> Any:
 
         def _on_step(self) -> bool:
             round_number = len(self.model.round_history) + 1  # type: ignore[attr-defined]
-            human.caption = f"round {round_number} - {PLAYABLE[algo]}"
+            line = _FIRST_ROUND if algo in _GATED and round_number == 1 else PLAYABLE[algo]
+            human.caption = f"round {round_number} - {line}"
             return not human.stop_requested
 
     return HumanCallback()

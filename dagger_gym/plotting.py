@@ -32,6 +32,10 @@ DATA_KEYS = (LABELS_KEY, "sysid/transitions", "time/total_timesteps")
 transitions collected (reference Figure 19)."""
 
 
+X_NAMES = {"labels": LABELS_KEY, "interventions": "dagger/interventions_total"}
+"""Short names of the x columns a user plots against (imitation runs log both)."""
+
+
 def progress_columns(run_dir: str | Path) -> list[str]:
     """The columns of a run's ``progress.csv`` (empty if it has none or no header yet)."""
     path = _progress_path(run_dir)
@@ -73,13 +77,15 @@ def plot_output(output: str | Path) -> Path:
 
 
 def read_progress(
-    run_dir: str | Path, metric: str = "eval/mean_reward"
+    run_dir: str | Path, metric: str = "eval/mean_reward", x: str | None = None
 ) -> tuple[list[float], list[float]]:
     """The (expert labels, metric) pairs of one run's ``progress.csv``, rows lacking either skipped.
 
     Args:
         run_dir: A run folder (or the CSV itself).
         metric: The column to read.
+        x: The x column (default: the first of :data:`DATA_KEYS` the run has; ``"labels"``
+            and ``"interventions"`` name the expert's labels and context switches so far).
 
     Returns:
         Two lists of equal length.
@@ -93,7 +99,11 @@ def read_progress(
         raise FileNotFoundError(f"No progress.csv at {path}: is this a dagger-gym run folder?")
     with open(path, newline="", encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
-    x_key = next((key for key in DATA_KEYS if rows and key in rows[0]), None)
+    x_key = X_NAMES.get(x, x) if x is not None else None
+    if x_key is None:
+        x_key = next((key for key in DATA_KEYS if rows and key in rows[0]), None)
+    elif rows and x_key not in rows[0]:
+        raise KeyError(f"{path} has no x column {x_key!r}; its columns: {sorted(rows[0])}.")
     if rows and metric not in rows[0]:
         raise KeyError(f"{path} has no column {metric!r}; its columns: {sorted(rows[0])}.")
     if rows and x_key is None:
@@ -114,6 +124,7 @@ def plot_runs(
     metric: str = "eval/mean_reward",
     names: Sequence[str] | None = None,
     title: str | None = None,
+    x: str | None = None,
 ) -> Path:
     """Draw one learning curve per run (expert labels on x, ``metric`` on y) into a figure file.
 
@@ -124,6 +135,8 @@ def plot_runs(
         metric: The y column (``eval/mean_reward``, ``eval/char_accuracy``, ...).
         names: Legend entries (default: each folder's name).
         title: Figure title.
+        x: The x column (:func:`read_progress`): default the expert labels, or
+            ``"interventions"`` (the expert's context switches) or any column.
 
     Returns:
         The path written.
@@ -137,7 +150,7 @@ def plot_runs(
     if names is not None and len(names) != len(run_dirs):
         raise ValueError(f"{len(names)} name(s) for {len(run_dirs)} run(s); give one per run.")
     path = plot_output(output)
-    curves = [read_progress(run_dir, metric) for run_dir in run_dirs]  # all read, then drawn
+    curves = [read_progress(run_dir, metric, x) for run_dir in run_dirs]  # all read, then drawn
     import matplotlib
 
     matplotlib.use("Agg")
@@ -148,7 +161,11 @@ def plot_runs(
         for index, (labels, values) in enumerate(curves):
             name = names[index] if names is not None else Path(run_dirs[index]).name
             axes.plot(labels, values, marker="o", markersize=3, label=name)
-        axes.set_xlabel("expert labels (or transitions) collected")
+        axes.set_xlabel(
+            "expert labels (or transitions) collected"
+            if x is None
+            else {"interventions": "interventions (context switches)"}.get(x, X_NAMES.get(x, x))
+        )
         axes.set_ylabel(metric)
         if title:
             axes.set_title(title)

@@ -10,6 +10,13 @@ from dagger_gym.trainers.algorithms.schedules import make_beta_schedule
 from dagger_gym.trainers.algorithms.searn import SEARN
 from dagger_gym.trainers.algorithms.smile import SMILe
 from dagger_gym.trainers.files.serialization import ModelFileError
+from dagger_gym.trainers.gated import (
+    EnsembleDAgger,
+    GatedDAgger,
+    LazyDAgger,
+    SafeDAgger,
+    ThriftyDAgger,
+)
 from dagger_gym.trainers.imitation.base import ImitationAlgorithm
 from dagger_gym.trainers.ioc import BatchIOC, DAggerIOC, OracleIOC
 from dagger_gym.trainers.loop.rounds import RoundAlgorithm
@@ -33,6 +40,10 @@ ALGOS: dict[str, type[RoundAlgorithm]] = {
     "forward": ForwardTraining,
     "aggrevate": AggreVaTe,
     "hg-dagger": HGDAgger,
+    "safe-dagger": SafeDAgger,
+    "ensemble-dagger": EnsembleDAgger,
+    "lazy-dagger": LazyDAgger,
+    "thrifty-dagger": ThriftyDAgger,
     "dagger-sysid": DAggerSysID,
     "batch-sysid": BatchSysID,
     "abbeel-sysid": AbbeelSysID,
@@ -52,6 +63,8 @@ is not the state; ``dagger-compression``, §5.4, a time-varying linear model of 
 simulator fitted where its controllers fly); ``optimistic-sysid`` (§5.1-5.2) learns a
 finite MDP by optimistic exploration; ``dagger-ioc``, ``batch-ioc`` and ``oracle-ioc`` (§5.3,
 Algorithm 5.4) learn a cost by inverse optimal control while the dynamics are learned.
+``safe-dagger``, ``ensemble-dagger``, ``lazy-dagger`` and ``thrifty-dagger`` are the robot-gated
+variants of DAgger: the learner asks the expert only where its gate fires.
 :class:`StructuredDAgger` (Algorithm 4.2, inference machines on graphs) runs the same loop on
 graphs rather than an env, so it has no name here: the command line trains on envs
 (``DaggerGym/PointCloud-v0`` is the same task as an env, for the imitation trainers)."""
@@ -70,16 +83,21 @@ __all__ = [
     "DAggerModelCompression",
     "DAggerSubspaceID",
     "DAggerSysID",
+    "EnsembleDAgger",
     "ForwardTraining",
+    "GatedDAgger",
     "HGDAgger",
     "ImitationAlgorithm",
+    "LazyDAgger",
     "MixtureTrainer",
     "ModelFileError",
     "OptimisticSysID",
     "OracleIOC",
     "RoundAlgorithm",
     "SMILe",
+    "SafeDAgger",
     "StructuredDAgger",
     "SysIDAlgorithm",
+    "ThriftyDAgger",
     "make_beta_schedule",
 ]

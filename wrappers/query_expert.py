@@ -17,6 +17,8 @@ __all__ = ["EXPERT_ACTION_KEY", "EXPERT_ERROR_KEY", "QueryExpert", "expert_actio
 class QueryExpert(gym.Wrapper[Any, Any, Any, Any]):
     """Put the expert's action for the observation being returned into ``info``.
 
+    (Or, with ``on_demand=True``, only when :meth:`query_expert` asks for it.)
+
     At ``reset`` and at every ``step``, ``info["expert_action"]`` is pi*(s) for the state whose
     observation is returned (reference Algorithm 4.1: D_i = {(s, pi*(s))}). The expert runs in
     the env's own process, so under ``SubprocVecEnv`` labels are computed in parallel in the
@@ -41,6 +43,10 @@ class QueryExpert(gym.Wrapper[Any, Any, Any, Any]):
             observations, or ``"env"`` for the env's own ``expert_action()``.
         defer_errors: Report the expert's exceptions in ``info["expert_error"]`` instead of
             raising them; only for envs read through a VecEnv whose infos are checked.
+        on_demand: Label nothing by itself: the expert is asked only through
+            :meth:`query_expert` (robot-gated trainers ask where their gate fires, so that an
+            expert who is a person or a slow planner is only asked there). Between queries an
+            expert with a ``watch(env)`` method (the human's window) is shown every step.
 
     Attributes:
         expert_queries: How many labels this wrapper has computed (since construction).
@@ -48,16 +54,45 @@ class QueryExpert(gym.Wrapper[Any, Any, Any, Any]):
     """
 
     def __init__(
-        self, env: gym.Env[Any, Any], expert: Expert | Any = "env", defer_errors: bool = False
+        self,
+        env: gym.Env[Any, Any],
+        expert: Expert | Any = "env",
+        defer_errors: bool = False,
+        on_demand: bool = False,
     ) -> None:
         super().__init__(env)
         self.expert = as_expert(expert, env.action_space)
         check_action_space(self.expert, env.action_space)
         self.defer_errors = defer_errors
+        self.on_demand = on_demand
         self.expert_queries = 0
         self.episode_step = 0
+        self._observation: Any = None
 
     def _label(self, observation: Any, info: dict[str, Any]) -> dict[str, Any]:
+        if self.on_demand:
+            self._observation = observation
+            watch = getattr(self.expert, "watch", None)
+            if watch is not None:
+                watch(self.env)
+            return info
+        return self._query(observation, info)
+
+    def query_expert(self) -> dict[str, Any]:
+        """Ask the expert now for the observation last returned (``on_demand`` mode).
+
+        Returns:
+            ``{"expert_action": label}``, or with ``defer_errors`` ``{"expert_error": report}``
+            if the expert failed (read either with :func:`expert_action_from`).
+
+        Raises:
+            RuntimeError: Before the first reset.
+        """
+        if self._observation is None:
+            raise RuntimeError("query_expert() needs an observation: call reset() first.")
+        return self._query(self._observation, {})
+
+    def _query(self, observation: Any, info: dict[str, Any]) -> dict[str, Any]:
         info = dict(info)
         try:
             info[EXPERT_ACTION_KEY] = self.expert.label(observation, self.env)

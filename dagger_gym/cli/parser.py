@@ -76,6 +76,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     plot_parser.add_argument("--metric", default="eval/mean_reward", help="a progress.csv column")
     plot_parser.add_argument("--names", help="comma-separated legend names, one per run")
+    plot_parser.add_argument(
+        "--x",
+        help="the x axis: labels (default), interventions (the expert's context switches), "
+        "or a progress.csv column",
+    )
     plot_parser.add_argument("--title")
     plot_parser.set_defaults(handler=plot)
 

@@ -110,7 +110,7 @@ def plot(args: argparse.Namespace) -> Path:
     for run in args.runs:
         _check_metric(Path(run), args.metric)
     try:
-        written = plot_runs(args.runs, output, args.metric, names=names, title=args.title)
+        written = plot_runs(args.runs, output, args.metric, names=names, title=args.title, x=args.x)
     except FileNotFoundError as error:
         raise CommandError(str(error)) from error
     except KeyError as error:

@@ -9,7 +9,7 @@ from dagger_gym.experts.base import (
     as_expert,
     check_action_space,
 )
-from dagger_gym.experts.costly import CostlyExpert
+from dagger_gym.experts.costly import CostedExpert, CostlyExpert
 from dagger_gym.experts.human import HumanExpert, InterveningExpert
 from dagger_gym.experts.human_input import HumanInput, KeyMap, PygameKeySource, ScriptedKeySource
 from dagger_gym.experts.registry import (
@@ -23,6 +23,7 @@ from dagger_gym.experts.registry import (
 __all__ = [
     "SHIPPED_EXPERTS",
     "CallableExpert",
+    "CostedExpert",
     "CostlyExpert",
     "EnvExpert",
     "Expert",

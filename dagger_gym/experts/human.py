@@ -9,6 +9,13 @@ next tick of a fixed rate, reads what the human holds from a key source
 key (space) sets :attr:`HumanExpert.intervening`, which
 :class:`~dagger_gym.trainers.HGDAgger` reads to decide who drives and what is aggregated.
 
+Robot-gated trainers (:class:`~dagger_gym.trainers.SafeDAgger`, ``LazyDAgger``,
+``ThriftyDAgger``) ask the human only where their gate fires: their envs label on demand
+(:class:`~dagger_gym.wrappers.QueryExpert` with ``on_demand=True``), and call
+:meth:`HumanExpert.watch` at every frame, so that the window keeps showing the learner
+driving (no keys are read then). The trainer sets :attr:`HumanExpert.takeover_reason` when it
+hands control to the human, and the window says so ("TAKE OVER: novelty (the learner asked)").
+
 It is a privileged expert in the sense of :class:`~dagger_gym.experts.Expert`: it needs the env
 itself (to render it), so it labels only inside the env's process, one env at a time.
 """
@@ -27,8 +34,10 @@ from dagger_gym.experts.human_input import KeyMap, KeySource, PygameKeySource, S
 
 __all__ = ["HumanExpert", "InterveningExpert"]
 
-_STATUS_HEIGHT = 44
+_STATUS_LINE = 20
 _MIN_WINDOW_WIDTH = 600
+_TAKEOVER_PREFIX = "TAKE OVER:"
+"""A status line starting so is drawn on a red band (the learner asked the human to drive)."""
 
 
 @runtime_checkable
@@ -68,9 +77,15 @@ class HumanExpert(Expert):
         intervening: Whether the takeover key was held at the last label.
         stop_requested: Whether the human closed the window or pressed Escape.
         labels_given: How many labels the human has given.
+        frames_watched: How many frames :meth:`watch` showed (a robot-gated trainer's envs show
+            every frame; the human labels only those it is asked for).
+        takeover_reason: Why a robot-gated trainer asked the human to take over (``"novelty"``,
+            ``"risk"``, ``"safety"``, ``"novelty + risk"``); None while the learner drives. The
+            trainer sets it, the window shows it.
     """
 
     privileged = True
+    takeover_reason: str | None = None
 
     def __init__(
         self,
@@ -100,8 +115,12 @@ class HumanExpert(Expert):
         self.intervening = False
         self.stop_requested = False
         self.labels_given = 0
+        self.frames_watched = 0
+        self.takeover_reason = None
         self.last_action: np.ndarray | None = None
         self._window: _Window | None = None
+        self._labelled_since_watch = False
+        """Whether a label came after the last watched frame (the human is probably driving)."""
 
     def __repr__(self) -> str:
         source = type(self.key_source).__name__ if self.key_source else "PygameKeySource"
@@ -124,6 +143,7 @@ class HumanExpert(Expert):
             window.show(self._frame(env), self._status())
             if window.wait_and_pump():
                 self.stop_requested = True
+            self._labelled_since_watch = True
         elif self.key_source is None:
             raise ExpertError("HumanExpert(show_window=False) needs a key_source to read.")
         source = self.key_source
@@ -136,6 +156,35 @@ class HumanExpert(Expert):
         self.last_action = action
         self.labels_given += 1
         return action
+
+    def watch(self, env: gym.Env[Any, Any]) -> None:
+        """Show the env's frame while the learner drives; read no keys, give no label.
+
+        A robot-gated trainer's envs (:class:`~dagger_gym.wrappers.QueryExpert` with
+        ``on_demand=True``) call this at every reset and step, so that the human sees the run
+        at the same rate as when labelling, and is ready when the learner asks (:meth:`label`).
+        Closing the window or pressing Escape sets :attr:`stop_requested`. Without a window
+        (``show_window=False``) it does nothing.
+
+        While the human drives (the previous frame was labelled) the frame is shown with the
+        label's status and without waiting: the label that follows waits for the tick, so a
+        frame the human labels takes one tick, not two. A frame the learner drives waits for
+        the tick here; the first frame of a takeover is thus shown for a tick as the robot's,
+        then for a tick with "TAKE OVER" before the keys are read.
+
+        Args:
+            env: The env (made with ``render_mode="rgb_array"``).
+        """
+        if not self.show_window:
+            return
+        window = self._open_window()
+        human_drives = self._labelled_since_watch
+        self._labelled_since_watch = False
+        status = self._status() if human_drives else self._watch_status()
+        window.show(self._frame(env), status)
+        if window.wait_and_pump(wait=not human_drives):
+            self.stop_requested = True
+        self.frames_watched += 1
 
     def label_batch(self, observations: Any, where: WhereLabel | None = None) -> np.ndarray:
         """A human labels the one frame shown, never a batch of bare observations.
@@ -163,14 +212,29 @@ class HumanExpert(Expert):
             )
         return frame[:, :, :3].astype(np.uint8, copy=False)
 
-    def _status(self) -> tuple[str, str]:
+    def _status(self) -> tuple[str, ...]:
         label = (
             "-"
             if self.last_action is None
             else np.array2string(np.asarray(self.last_action), precision=2, separator=", ")
         )
+        if self.takeover_reason:
+            return (
+                self.caption,
+                f"{_TAKEOVER_PREFIX} {self.takeover_reason} (the learner asked)  |  last label "
+                f"{label}  |  Esc quits",
+                f"{self.key_map.help}; control returns once the learner would act as you do",
+            )
         takeover = "   TAKEOVER" if self.intervening else ""
         return self.caption, f"last label {label}{takeover}  |  {self.key_map.help}; Esc quits"
+
+    def _watch_status(self) -> tuple[str, ...]:
+        return (
+            self.caption,
+            "robot driving - you will be asked to take over when it is unsure",
+            f"frames watched {self.frames_watched + 1}, labels given {self.labels_given}"
+            "  |  Esc quits",
+        )
 
     def _open_window(self) -> _Window:
         if self._window is None:
@@ -198,7 +262,11 @@ class HumanExpert(Expert):
 
 
 class _Window:
-    """The pygame window: one frame scaled up, two status lines, a clock at a fixed rate."""
+    """The pygame window: one frame scaled up, status lines, a clock at a fixed rate.
+
+    The status area has room for as many lines as the longest status shown so far (two, or
+    three for a robot-gated trainer's), so that the window does not change size as it goes.
+    """
 
     def __init__(self, rate: float, scale: int | None) -> None:
         import pygame
@@ -211,29 +279,40 @@ class _Window:
         self.clock = pygame.time.Clock()
         self.font = pygame.font.Font(None, 20)
         self.screen: Any = None
+        self.status_lines = 2
 
-    def show(self, frame: np.ndarray, status: tuple[str, str]) -> None:
+    def show(self, frame: np.ndarray, status: tuple[str, ...]) -> None:
         pygame = self._pygame
         height, width = frame.shape[:2]
         scale = self.scale or max(1, -(-_MIN_WINDOW_WIDTH // width))
-        size = (width * scale, height * scale + _STATUS_HEIGHT)
+        self.status_lines = max(self.status_lines, len(status))
+        status_height = 4 + _STATUS_LINE * self.status_lines
+        size = (width * scale, height * scale + status_height)
         if self.screen is None or self.screen.get_size() != size:
             self.screen = pygame.display.set_mode(size)
             pygame.display.set_caption("dagger-gym: human expert")
         picture = pygame.surfarray.make_surface(np.ascontiguousarray(frame.swapaxes(0, 1)))
         self.screen.fill((20, 20, 20))
         self.screen.blit(
-            pygame.transform.scale(picture, (size[0], size[1] - _STATUS_HEIGHT)), (0, 0)
+            pygame.transform.scale(picture, (size[0], size[1] - status_height)), (0, 0)
         )
         for row, line in enumerate(status):
-            text = self.font.render(line, True, (235, 235, 235))
-            self.screen.blit(text, (6, size[1] - _STATUS_HEIGHT + 4 + 20 * row))
+            top = size[1] - status_height + 2 + _STATUS_LINE * row
+            if line.startswith(_TAKEOVER_PREFIX):
+                pygame.draw.rect(self.screen, (170, 20, 20), (0, top, size[0], _STATUS_LINE))
+                text = self.font.render(line, True, (255, 255, 120))
+            else:
+                text = self.font.render(line, True, (235, 235, 235))
+            room = size[0] - 12
+            if text.get_width() > room:  # a long line is squeezed to fit rather than cut off
+                text = pygame.transform.smoothscale(text, (room, text.get_height()))
+            self.screen.blit(text, (6, top + 2))
         pygame.display.flip()
 
-    def wait_and_pump(self) -> bool:
-        """Wait for the next tick, handle the window's events; True if the human quit."""
+    def wait_and_pump(self, wait: bool = True) -> bool:
+        """Wait for the next tick (if ``wait``), handle the window's events; True on quitting."""
         pygame = self._pygame
-        if self.rate > 0:
+        if wait and self.rate > 0:
             self.clock.tick(self.rate)
         quit_requested = False
         for event in pygame.event.get():

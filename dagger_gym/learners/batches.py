@@ -74,11 +74,12 @@ class DatasetTensors:
                 accelerator holds one batch, not the dataset).
 
         Returns:
-            ``obs``, ``actions``, ``weights``, ``steps`` (and ``costs`` if stored).
+            ``obs``, ``actions``, ``weights``, ``steps`` (and ``costs`` if stored), and
+            ``rows``: the sample indices (an ensemble's bootstrap weights are per row).
         """
         columns = self.columns(dataset)
         index = torch.from_numpy(np.asarray(indices, dtype=np.int64))
-        out: dict[str, Any] = {}
+        out: dict[str, Any] = {"rows": index}
         for key, column in columns.items():
             if isinstance(column, dict):
                 out[key] = {name: v.index_select(0, index).to(device) for name, v in column.items()}

@@ -21,10 +21,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 from dagger_gym.experts.human import InterveningExpert
+from dagger_gym.trainers.imitation.accounting import action_discrepancy
 from dagger_gym.trainers.imitation.base import ImitationAlgorithm
 from dagger_gym.trainers.loop.protocol import Rows
 
@@ -32,25 +32,6 @@ __all__ = ["Gate", "HGDAgger", "action_discrepancy"]
 
 Gate = Callable[[Any, np.ndarray, np.ndarray], np.ndarray]
 """(observations, expert labels, learner actions) -> boolean mask of envs the expert takes."""
-
-
-def action_discrepancy(
-    space: gym.Space[Any], labels: np.ndarray, learner_actions: np.ndarray
-) -> np.ndarray:
-    """How far the learner's action is from the expert's, per env.
-
-    ``Box``: the largest difference over the action's dimensions, in units of half the range
-    (``(high - low) / 2``; 1 where a bound is infinite), so 2 is "from one bound to the other".
-    Discrete spaces: the number of components that differ (0 or 1 for ``Discrete``).
-    """
-    labels = np.asarray(labels)
-    learner = np.asarray(learner_actions).reshape(labels.shape)
-    if isinstance(space, gym.spaces.Box):
-        half_range = (space.high - space.low) / 2.0
-        half_range = np.where(np.isfinite(half_range) & (half_range > 0), half_range, 1.0)
-        gap = np.abs(labels.astype(np.float64) - learner) / half_range
-        return gap.reshape(len(labels), -1).max(axis=1)
-    return (labels != learner).reshape(len(labels), -1).sum(axis=1).astype(np.float64)
 
 
 class HGDAgger(ImitationAlgorithm):

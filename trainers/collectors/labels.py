@@ -32,24 +32,60 @@ __all__ = ["ExpertLabeller"]
 class ExpertLabeller:
     """The expert's labels for the observations a VecEnv returns.
 
+    With ``on_demand``, nothing is labelled as the envs step (:meth:`after_reset` and
+    :meth:`after_step` return None): the trainer asks for the labels of some envs with
+    :meth:`query` (robot-gated trainers, where their gate fires).
+
     Args:
         env: The training VecEnv.
         expert: The expert (checked against the env's action space by the trainer).
+        on_demand: Label only when asked (:meth:`query`).
 
     Attributes:
         vec_step: VecEnv steps labelled since this labeller was built (0: the first reset);
             error messages name it.
     """
 
-    def __init__(self, env: VecEnv, expert: Expert) -> None:
+    def __init__(self, env: VecEnv, expert: Expert, on_demand: bool = False) -> None:
         self.env = env
         self.expert = expert
+        self.on_demand = on_demand
         self.in_env = all(env.env_is_wrapped(QueryExpert))
         """Whether the envs label themselves (QueryExpert) or this object labels."""
+        if on_demand and self.in_env and not all(env.get_attr("on_demand")):
+            raise ValueError(
+                "The envs label every step (QueryExpert without on_demand=True), but this "
+                "trainer asks the expert only where its gate fires: wrap them with the "
+                "trainer's wrap_training_env, or in QueryExpert(env, expert, on_demand=True)."
+            )
         self.vec_step = 0
 
-    def after_reset(self, obs: Any) -> np.ndarray:
-        """Labels of the observations ``VecEnv.reset()`` returned."""
+    def query(self, obs: Any, indices: np.ndarray) -> np.ndarray:
+        """Ask the expert for the labels of the envs ``indices`` at their observations ``obs``.
+
+        Args:
+            obs: The envs' current observations (the whole batch).
+            indices: The envs to label.
+
+        Returns:
+            One label per index, checked against the action space.
+        """
+        rows = [int(i) for i in indices]
+        if self.in_env:
+            infos = self.env.env_method("query_expert", indices=rows)
+            labels = [
+                self._from_info(info, i, "a query") for i, info in zip(rows, infos, strict=True)
+            ]
+            return self._checked(labels, rows)
+        mask = np.zeros(self.env.num_envs, dtype=bool)
+        mask[rows] = True
+        picked = {k: v[mask] for k, v in obs.items()} if isinstance(obs, dict) else obs[mask]
+        return self.label(picked, np.asarray(rows))
+
+    def after_reset(self, obs: Any) -> np.ndarray | None:
+        """Labels of the observations ``VecEnv.reset()`` returned (None: on demand)."""
+        if self.on_demand:
+            return None
         indices = range(self.env.num_envs)
         if self.in_env:
             infos = self._reset_infos()
@@ -57,9 +93,13 @@ class ExpertLabeller:
             return self._checked(labels, indices)
         return self.label(obs, np.arange(self.env.num_envs))
 
-    def after_step(self, obs: Any, infos: list[dict[str, Any]], dones: np.ndarray) -> np.ndarray:
+    def after_step(
+        self, obs: Any, infos: list[dict[str, Any]], dones: np.ndarray
+    ) -> np.ndarray | None:
         """Labels of the observations ``VecEnv.step()`` returned, across automatic resets."""
         self.vec_step += 1
+        if self.on_demand:
+            return None
         if not self.in_env:
             return self.label(obs, np.arange(self.env.num_envs))
         reset_infos = self._reset_infos() if np.any(dones) else []
@@ -75,6 +115,8 @@ class ExpertLabeller:
 
     def after_env_reset(self, index: int, obs: Any, info: dict[str, Any]) -> Any:
         """The label of one env reset by hand (``env_method("reset")``) with its returned obs."""
+        if self.on_demand:
+            return None
         if self.in_env:
             label = self._from_info(info, index, "a reset by the trainer")
             return self._checked([label], [index])[0]

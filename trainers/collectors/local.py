@@ -54,6 +54,8 @@ class RoundCollector:
         env_indices: The indices of ``env``'s envs in the whole training VecEnv (default
             ``0 .. num_envs - 1``; a Ray worker holds a slice of it).
         total_envs: Envs of the whole training VecEnv (default ``env.num_envs``).
+        on_demand: Label nothing as the envs step: the trainer's hooks ask for the labels they
+            need with :meth:`query` (robot-gated trainers). :attr:`labels` is then None.
     """
 
     evaluates_remotely = False
@@ -70,9 +72,12 @@ class RoundCollector:
         first_episode: int = 0,
         env_indices: np.ndarray | None = None,
         total_envs: int | None = None,
+        on_demand: bool = False,
     ) -> None:
         self.env = env
-        self.labeller = ExpertLabeller(env, expert)
+        self.labeller = ExpertLabeller(env, expert, on_demand)
+        self.on_demand = on_demand
+        self._started = False
         self.n_envs = env.num_envs
         self.env_indices = (
             np.arange(self.n_envs, dtype=np.int64)
@@ -88,7 +93,12 @@ class RoundCollector:
         self.observations: Any = None
         """The observations the envs are at (the next step's input)."""
         self.labels: np.ndarray | None = None
-        """The expert's labels of :attr:`observations`."""
+        """The expert's labels of :attr:`observations` (None when labelling on demand)."""
+        self.may_ask = np.ones(self.n_envs, dtype=bool)
+        """The envs whose rows this step may keep: the round's last, partial step keeps the
+        first envs only, and a spent label budget none (a gated trainer asks only these)."""
+        self.queries = 0
+        """Labels asked with :meth:`query` in the round in progress."""
         self.episode_ids = np.zeros(self.n_envs, dtype=np.int64)
         self.episode_steps = np.zeros(self.n_envs, dtype=np.int64)
         """Steps taken so far in each env's current episode."""
@@ -97,7 +107,7 @@ class RoundCollector:
     @property
     def started(self) -> bool:
         """Whether :meth:`start` has labelled the envs' current observations."""
-        return self.labels is not None
+        return self._started
 
     @property
     def next_episode(self) -> int:
@@ -114,6 +124,7 @@ class RoundCollector:
         """
         self.observations = observations
         self.labels = self.labeller.after_reset(observations)
+        self._started = True
         previous = (
             np.full(self.n_envs, -1, dtype=np.int64)
             if episode_counts is None
@@ -130,6 +141,29 @@ class RoundCollector:
         """Draw this round's random streams (one per env: :class:`EnvDraws`)."""
         self.draws = EnvDraws(seed, round_number, self.env_indices)
 
+    def query(self, mask: np.ndarray) -> np.ndarray:
+        """Ask the expert for the labels of the envs ``mask`` selects, at :attr:`observations`.
+
+        Only envs in :attr:`may_ask` may be asked (the others' rows could not be kept).
+
+        Returns:
+            One label per selected env, in env order.
+
+        Raises:
+            ValueError: If ``mask`` selects an env outside :attr:`may_ask`.
+        """
+        mask = np.asarray(mask, dtype=bool)
+        if np.any(mask & ~self.may_ask):
+            raise ValueError(
+                f"Envs {np.flatnonzero(mask & ~self.may_ask).tolist()} may not be asked at "
+                "this step (the round's last, partial step, or a spent label budget): ask "
+                "only where collector.may_ask holds."
+            )
+        if not mask.any():
+            return np.zeros((0,), dtype=np.float32)
+        self.queries += int(mask.sum())
+        return self.labeller.query(self.observations, np.flatnonzero(mask))
+
     def collect(
         self,
         n_steps: int,
@@ -139,6 +173,7 @@ class RoundCollector:
         progress: Progress | None = None,
         budget_left: Callable[[], int] | None = None,
         after_step: Callable[[], None] | None = None,
+        labels_left: Callable[[int], int] | None = None,
     ) -> CollectedRound:
         """Collect until ``progress`` reaches ``n_steps`` (or ``on_step`` stops it).
 
@@ -156,6 +191,9 @@ class RoundCollector:
             budget_left: Env steps left in ``learn``'s budget; collection stops once it is 0
                 (for a ``progress`` that is not env steps).
             after_step: Called after each step's bookkeeping (forward training cuts episodes).
+            labels_left: Labels the expert may still give, given the rows this round has
+                kept (a label budget); the round ends once it is 0, and a step keeps the rows
+                of at most that many envs.
 
         Returns:
             The round's rows (for the loop to aggregate) and counters.
@@ -165,19 +203,27 @@ class RoundCollector:
         rows = RoundRows()
         counts = CollectedRound(rows=None, completed=True)
         taken = 0
+        self.queries = 0
         while (taken if progress is None else progress(len(rows), taken)) < n_steps:
             if taken and budget_left is not None and budget_left() <= 0:
+                break
+            left = self.total_envs if labels_left is None else labels_left(len(rows))
+            if left <= 0:
+                counts.budget_spent = True
                 break
             # The round's arithmetic is over all envs (a Ray worker holds a slice of them):
             # the last, partial step keeps the first envs of the whole VecEnv.
             total = self.total_envs
             counted = total if progress is not None else min(total, n_steps - taken)
             keep = self.env_indices < counted
+            self.may_ask = keep & (self.env_indices < left)
             taken += counted
             if not self._step(act, record, keep, on_step, after_step, rows, counts):
                 counts.completed = False
                 break
         counts.rows = rows.merged()
+        counts.expert_queries = self.queries
+        self.may_ask = np.ones(self.n_envs, dtype=bool)
         return counts
 
     def _step(
@@ -191,9 +237,8 @@ class RoundCollector:
         counts: CollectedRound,
     ) -> bool:
         observations, labels = self.observations, self.labels
-        assert labels is not None
         actions, from_expert = act(observations, labels)
-        rows.add(record(observations, labels, keep))
+        rows.add(record(observations, labels, self.may_ask))
         new_observations, rewards, dones, infos = self.env.step(actions)
         counted = int(keep.sum())
         counts.steps_collected += counted
@@ -204,7 +249,9 @@ class RoundCollector:
         self.episode_starts = dones
         if after_step is not None:
             after_step()
-        return on_step(CollectedStep(new_observations, rewards, dones, infos, counted))
+        return on_step(
+            CollectedStep(new_observations, rewards, dones, infos, counted, actions, from_expert)
+        )
 
     def close(self) -> None:
         """Nothing to release: the envs belong to the trainer."""

@@ -50,6 +50,7 @@ from dagger_gym.learners.hedge import Hedge
 from dagger_gym.policies import LinearPolicy, is_composite
 from dagger_gym.trainers.collectors.ray.collector import check_collector_kwargs
 from dagger_gym.trainers.files.serialization import SafeSerialization
+from dagger_gym.trainers.imitation.accounting import LabelBudget
 from dagger_gym.trainers.imitation.arguments import (
     check_collector,
     check_eval_episodes,
@@ -142,6 +143,12 @@ class ImitationAlgorithm(
             is 1): the run has ``num_workers * envs_per_worker`` envs.
         ray_address: The Ray cluster to attach to (``"auto"``: the one ``ray start`` runs;
             None: Ray already initialised here, or a new local one).
+        label_budget: How much the expert may be asked
+            (:class:`~dagger_gym.trainers.imitation.accounting.LabelBudget`): an int (labels
+            in the run), ``"labels:N"`` or ``"interventions:N"`` with an optional ``"/round"``,
+            or ``{"labels": N, "interventions": M, "per": "run" | "round"}``. The expert is
+            never asked past it; a spent budget ends the round (per round) or the run (the
+            round in progress is finished and evaluated). Default: no budget.
         collector_kwargs: More arguments of
         :class:`~dagger_gym.trainers.collectors.ray.RayCollector`
             (``max_restarts``, ``timeout``, ``num_cpus``).
@@ -187,6 +194,7 @@ class ImitationAlgorithm(
         envs_per_worker: int | None = None,
         ray_address: str | None = None,
         collector_kwargs: dict[str, Any] | None = None,
+        label_budget: int | str | dict[str, Any] | None = None,
         seed: int | None = None,
         device: torch.device | str = "auto",
         _init_setup_model: bool = True,
@@ -204,6 +212,13 @@ class ImitationAlgorithm(
             type(self), collector, self.n_envs, num_workers, envs_per_worker, round_ends
         )
         self.collector_type = collector
+        self._budget = LabelBudget.parse(label_budget)
+        self.label_budget = label_budget
+        if collector == "ray" and self._budget is not None and self._budget.interventions:
+            raise ValueError(
+                'An interventions budget is counted step by step in this process; collector="ray" '
+                "collects elsewhere: use the local collector, or a labels budget."
+            )
         self.ray_address = ray_address
         self.collector_kwargs = dict(collector_kwargs or {})
         check_collector_kwargs(self.collector_kwargs)  # a typo named now, not at learn

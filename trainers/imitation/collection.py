@@ -49,6 +49,7 @@ class SB3Collection(RoundHooks, _SB3):  # type: ignore[misc, valid-type]
     _next_episode: int
     _evaluator: RoundEvaluator | None
     _callback: Any
+    _budget: Any
 
     def _optimizers(self) -> list[Any]:
         raise NotImplementedError
@@ -59,7 +60,9 @@ class SB3Collection(RoundHooks, _SB3):  # type: ignore[misc, valid-type]
             self.collector.close()  # a new learn(): new workers
         if self.collector_type == "local":
             assert self.env is not None
-            return RoundCollector(self.env, expert, self._next_episode)
+            return RoundCollector(
+                self.env, expert, self._next_episode, on_demand=self.asks_on_demand
+            )
         from dagger_gym.trainers.collectors.ray import RayCollector
 
         return RayCollector(
@@ -82,6 +85,7 @@ class SB3Collection(RoundHooks, _SB3):  # type: ignore[misc, valid-type]
         episodes_ended = [0]
 
         def on_step(step: CollectedStep) -> bool:
+            self._observe_step(step)
             self.num_timesteps += step.counted
             episodes_ended[0] += int(np.sum(step.dones))
             new_obs, rewards, dones, infos = step.observations, step.rewards, step.dones, step.infos
@@ -94,6 +98,21 @@ class SB3Collection(RoundHooks, _SB3):  # type: ignore[misc, valid-type]
 
         callback.on_rollout_start()
         self.collector.begin_round(self._collection_seed, self._round)
+        account = self.query_account
+        account.start_round()
+        collector = self.collector
+        budget = self._budget
+
+        def labels_left(recorded: int) -> int:
+            if isinstance(collector, RoundCollector):
+                ongoing = bool(
+                    account.ongoing(collector.episode_ids, collector.episode_steps).any()
+                )
+                left = account.labels_left(budget, ongoing)
+            else:  # on Ray the rows arrive at the round's end: count them here
+                left = account.labels_left(budget, False) - recorded
+            return int(min(left, 2**62))
+
         steps = min(self.steps_per_round, target - self.num_timesteps)
         n_envs = self.collector.n_envs
 
@@ -113,14 +132,32 @@ class SB3Collection(RoundHooks, _SB3):  # type: ignore[misc, valid-type]
             progress=progress,
             budget_left=lambda: target - self.num_timesteps,
             after_step=self._after_step,
+            labels_left=None if budget is None else labels_left,
         )
+        if not isinstance(collector, RoundCollector) and collected.rows is not None:
+            account.add_rows(collected.rows["episodes"], collected.rows["steps"])
+
         self._next_episode = self.collector.next_episode
         callback.on_rollout_end()
         return collected
 
+    def _budget_exhausted(self) -> bool:
+        budget = self._budget
+        if budget is None or budget.per != "run":
+            return False
+        spent = self.query_account.labels_left(budget, False) <= 0
+        if spent and self.verbose >= 1:
+            account = self.query_account
+            print(
+                f"The label budget is spent ({account.labels_total} labels, "
+                f"{account.interventions_total} interventions): learn stops."
+            )
+        return spent
+
     def _round_stats(self, collected: CollectedRound) -> dict[str, float]:
         assert self.dataset is not None
         stats: dict[str, float] = {"expert_labels": len(self.dataset)}
+        stats.update(self.query_account.round_stats())
         if collected.steps_collected:  # not for BC.fit's rounds, which collect nothing
             stats["expert_action_fraction"] = (
                 collected.expert_actions_executed / collected.steps_collected

@@ -21,6 +21,7 @@ from dagger_gym.data import check_compatible as check_dataset_fits
 from dagger_gym.experts import Expert
 from dagger_gym.policies import is_composite
 from dagger_gym.trainers.files.checkpoint import check_checkpoint_dir
+from dagger_gym.trainers.imitation.accounting import LabelBudget, QueryAccount
 from dagger_gym.trainers.imitation.arguments import check_collector
 from dagger_gym.trainers.imitation.training_env import prepare_training_env
 from dagger_gym.trainers.loop.best import BestRound
@@ -162,6 +163,7 @@ class ImitationFiles:
         model.expert = resolved if resolved is not None else expert
         model.checkpoint_dir = None if checkpoint_dir is None else str(checkpoint_dir)
         _restore_best(model)
+        _restore_account(model)
         return model
 
     def _excluded_save_params(self) -> list[str]:
@@ -176,18 +178,34 @@ class ImitationFiles:
             "_callback",
             "best",  # as _best_saved: plain numbers; the snapshot is not kept in the file
             "eval_env_arg",
+            "_account",  # as _account_saved: the totals
+            "_budget",  # rebuilt from label_budget
+            "_step_learner_actions",
         ]
 
     def save(self, path: Any, exclude: Any = None, include: Any = None) -> None:
         """Save as SB3 does (pickle-free), with the best round's number and score."""
         self._best_saved = [self.best.round, self.best.score]
+        account = getattr(self, "_account", None)
+        self._account_saved = None if account is None else account.state()
         try:
             super().save(path, exclude=exclude, include=include)  # type: ignore[misc]
         finally:
-            del self._best_saved
+            del self._best_saved, self._account_saved
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return (["policy"] if is_composite(self.policy) else ["policy", "policy.optimizer"]), []
+
+
+def _restore_account(model: Any) -> None:
+    """The label budget parsed again, and the account's totals (a budget goes on from them)."""
+    model._budget = LabelBudget.parse(model.__dict__.get("label_budget"))
+    saved = model.__dict__.pop("_account_saved", None)
+    model._account = None
+    if saved:
+        account = model._account = QueryAccount(model.n_envs)
+        account.labels_total = int(saved["labels_total"])
+        account.interventions_total = int(saved["interventions_total"])
 
 
 def _restore_best(model: Any) -> None:

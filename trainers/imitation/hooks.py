@@ -23,6 +23,7 @@ from dagger_gym.data import AggregatedDataset
 from dagger_gym.experts import Expert
 from dagger_gym.policies.lean import predict_actions
 from dagger_gym.trainers.collectors.local import RoundCollector
+from dagger_gym.trainers.imitation.accounting import QueryAccount, action_discrepancy
 from dagger_gym.trainers.loop.protocol import Rows, select_rows
 from dagger_gym.wrappers import QueryExpert
 
@@ -44,6 +45,18 @@ class RoundHooks:
     _round: int
     _rollout_stream: np.random.Generator | None = None
     """While a rollout runs from env j's state: env j's stream (its continuation draws)."""
+
+    expert: Any
+    n_envs: int
+    disagreement_threshold: float = 0.5
+    """Where :func:`action_discrepancy` counts as a real disagreement (the gate's precision)."""
+    asks_on_demand: bool = False
+    """Whether the expert is asked only where the trainer's gate fires (through
+    ``collector.query``) rather than at every step (the robot-gated trainers)."""
+    _account: QueryAccount | None = None
+    _step_learner_actions: np.ndarray | None = None
+    """The learner's actions at the step being recorded, where the behaviour hook computed
+    them (the account reads them instead of a second forward pass)."""
 
     ends_rounds_itself: bool = False
     """Whether :meth:`_round_progress` decides when a round is over (forward training counts
@@ -91,7 +104,7 @@ class RoundHooks:
         Returns:
             The wrapped env.
         """
-        return QueryExpert(env, expert, defer_errors=True)
+        return QueryExpert(env, expert, defer_errors=True, on_demand=cls.asks_on_demand)
 
     def _trained_module(self) -> tuple[torch.nn.Module, torch.optim.Optimizer | None]:
         """The module (and its optimizer) the learner trains this round.
@@ -132,6 +145,9 @@ class RoundHooks:
         """
         return steps_taken
 
+    def _observe_step(self, step: Any) -> None:
+        """Called with every vectorised step's results (ThriftyDAgger's critic learns from them)."""
+
     def _after_step(self) -> None:
         """Called after every vectorised step (forward training cuts episodes here)."""
 
@@ -153,8 +169,10 @@ class RoundHooks:
     ) -> Rows | None:
         """The rows of the envs ``mask`` selects (with their cost vectors, one per kept row)."""
         assert self.collector is not None
+        learner, self._step_learner_actions = self._step_learner_actions, None
         if not mask.any():
             return None
+        self._count_labels(labels, mask, learner)
         return {
             "observations": select_rows(obs, mask),  # a copy: the arrays outlive the step
             "actions": labels[mask],
@@ -162,6 +180,40 @@ class RoundHooks:
             "steps": self.collector.episode_steps[mask],
             "costs": costs,
         }
+
+    @property
+    def query_account(self) -> QueryAccount:
+        """The account of the expert's labels and interventions (:mod:`.accounting`)."""
+        if self._account is None:
+            self._account = QueryAccount(self.n_envs)
+        return self._account
+
+    def _count_labels(
+        self, labels: np.ndarray, mask: np.ndarray, learner: np.ndarray | None
+    ) -> None:
+        """Enter a step's kept labels in the account; charge an expert that has a price.
+
+        The gate's precision is measured where the step's behaviour computed the learner's
+        actions (``learner``), not where the expert drove alone.
+        """
+        collector = self.collector
+        assert collector is not None
+        if getattr(self, "n_envs", None) is None:  # a Ray worker's replica: the driver counts
+            return
+        account = self.query_account
+        if len(mask) != account.n_envs:  # a Ray replica or a rollout: not this account's envs
+            return
+        ids, steps = collector.episode_ids, collector.episode_steps
+        starts = mask & ~account.ongoing(ids, steps)
+        disagreed = None
+        if starts.any() and learner is not None and len(learner) == len(mask):
+            disagreed = np.zeros(len(mask), dtype=bool)
+            gap = action_discrepancy(self.action_space, labels[starts], learner[starts])
+            disagreed[starts] = gap > self.disagreement_threshold
+        new = account.asked(mask, ids, steps, disagreed)
+        charge = getattr(self.expert, "charge", None)
+        if charge is not None:
+            charge(int(mask.sum()), int(new.sum()))
 
     def _behaviour_actions(self, obs: Any, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Who acts during collection: returns the actions and a mask of expert actions.
@@ -190,7 +242,10 @@ class RoundHooks:
     def _learner_actions(self, obs: Any) -> np.ndarray:
         # The lean path (straight to the network, no per-call checks) where it gives predict's
         # actions; predict itself otherwise (mixtures, stochastic collection, other policies).
-        return predict_actions(self.policy, obs, deterministic=self.deterministic_collection)
+        actions = predict_actions(self.policy, obs, deterministic=self.deterministic_collection)
+        if self._rollout_stream is None:
+            self._step_learner_actions = actions  # the account's gate precision reads them
+        return actions
 
     def _mix(
         self, labels: np.ndarray, learner_actions: np.ndarray, use_expert: np.ndarray

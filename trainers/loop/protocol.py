@@ -98,6 +98,10 @@ class CollectedStep:
     infos: list[dict[str, Any]]
     counted: int
     """Env steps this step counts for: ``n_envs``, or fewer on a round's last, partial step."""
+    actions: np.ndarray | None = None
+    """The actions executed (None from Ray: the workers keep them)."""
+    from_expert: np.ndarray | None = None
+    """Which envs executed the expert's action."""
 
 
 @dataclass
@@ -114,6 +118,10 @@ class CollectedRound:
     """Steps where the expert's action was executed (beta_i's draw, BC, a takeover)."""
     simulated_steps: int = 0
     """Steps simulated from cloned states (SEARN's and AggreVaTe's rollouts)."""
+    expert_queries: int = 0
+    """Labels asked on demand (robot-gated trainers; the others' labels are their rows)."""
+    budget_spent: bool = False
+    """Whether the round ended because the label budget was spent."""
     extras: dict[str, float] = field(default_factory=dict)
     """More round statistics a collector reports (e.g. the driver's CPU seconds on Ray)."""
 
@@ -157,6 +165,7 @@ class Collector(Protocol):
         progress: Progress | None = None,
         budget_left: Callable[[], int] | None = None,
         after_step: Callable[[], None] | None = None,
+        labels_left: Callable[[int], int] | None = None,
     ) -> CollectedRound:
         """Collect one round; the caller appends its rows to D."""
         ...

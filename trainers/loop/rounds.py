@@ -77,6 +77,9 @@ class RoundAlgorithm:
     """Namespace of the round metrics in the logger (``dagger/round``, ``sysid/round``...)."""
     learning_curve_metric: ClassVar[str] = "eval/mean_reward"
     """The logger key ``dagger-gym train`` plots against the data collected."""
+    keeps_empty_rounds: ClassVar[bool] = False
+    """Whether a round that kept no row is still a round (updated, evaluated, logged): a
+    robot-gated learner that asked nothing has still driven; other reductions stop there."""
     takes_policy: ClassVar[bool] = True
     """Whether the constructor's first argument is the policy (or model class), SB3's
     ``PPO(policy, env)``; False: it starts with the env (how the run builder calls it)."""
@@ -147,6 +150,10 @@ class RoundAlgorithm:
         """Whether the algorithm has no round left to run (forward training's last block)."""
         return False
 
+    def _budget_exhausted(self) -> bool:
+        """Whether the run's label budget is spent (no round may ask the expert again)."""
+        return False
+
     # ------------------------------------------------------------------ the loop
     def _run_rounds(self, target: int, log_interval: int, round_done: Any = None) -> None:
         """Run rounds until ``num_timesteps`` reaches ``target``, then keep the best round.
@@ -157,6 +164,8 @@ class RoundAlgorithm:
             round_done: Called with each round's statistics; False stops.
         """
         while self.num_timesteps < target and not self._finished():
+            if self._budget_exhausted():
+                break  # the run's label budget is spent
             stats = self._run_round(target, log_interval)
             if stats is None or (round_done is not None and round_done(stats) is False):
                 break
@@ -170,7 +179,10 @@ class RoundAlgorithm:
         collected = self._collect_round(target)
         collect_time = time.perf_counter() - tic
         new_indices = self._aggregate(collected)
-        if not collected.completed or not len(new_indices):
+        empty = not len(new_indices) and (
+            not self.keeps_empty_rounds or collected.steps_collected == 0
+        )
+        if not collected.completed or empty:
             return None  # stopped by a callback, or the budget ran out before any row
         return self._finish_round(new_indices, collected, log_interval, collect_time)
 

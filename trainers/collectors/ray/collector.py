@@ -205,12 +205,15 @@ class RayCollector:
         progress: Any = None,
         budget_left: Any = None,
         after_step: Any = None,
+        labels_left: Callable[[int], int] | None = None,
     ) -> CollectedRound:
         """Collect a round of ``n_steps`` steps in the workers; returns its merged rows.
 
         ``act`` and ``record`` must be methods of the trainer: the workers run the same-named
         methods of their replicas. ``on_step`` is called once, for the whole round (SB3
-        callbacks see one step of ``n_steps`` env steps).
+        callbacks see one step of ``n_steps`` env steps). A label budget (``labels_left``)
+        shortens the round to the labels left (the trainers Ray collects keep one row per
+        env step).
 
         Raises:
             CollectionFailed: If a worker raised, or kept dying past ``max_restarts``.
@@ -221,6 +224,10 @@ class RayCollector:
                 "its rounds or episodes as it goes (forward training, HG-DAgger, "
                 'round_ends="episode"): use the local collector.'
             )
+        if labels_left is not None:
+            n_steps = min(n_steps, labels_left(0))
+            if n_steps <= 0:
+                return CollectedRound(rows=None, completed=True, budget_spent=True)
         hooks = (_method_name(act, self.trainer), _method_name(record, self.trainer))
         seed, round_number = self._round_seed
         cpu = time.process_time()

@@ -1,0 +1,684 @@
+"""An ensemble of SB3 actor-critic policies: the learner of robot-gated DAgger.
+
+ThriftyDAgger (Hoque et al., CoRL 2021) and EnsembleDAgger (Menda et al., 2019) train K policies
+on the same aggregated data and hand control to the expert where they disagree: the ensemble's
+*disagreement* (the variance of its members' actions) is their novelty signal. Each member is
+trained on its own bootstrap resample of the data; :func:`bootstrap_weights` and
+:class:`BootstrapTable` give the online bootstrap of Oza & Russell (2001), a Poisson(1) weight
+per member and sample, which :meth:`EnsemblePolicy.bootstrap_loss` applies.
+
+The members act on every step of a collection, so :meth:`EnsemblePolicy.member_scores`
+computes all K members' action-net outputs in one batched forward pass: their parameters are
+stacked (``torch.func.stack_module_state``) and one actor path is mapped over them
+(``torch.func.vmap`` of ``torch.func.functional_call``). The stacked copy is cached and rebuilt
+when the members' weights change (see :meth:`EnsemblePolicy.member_scores`); a plain loop over
+the members (:meth:`EnsemblePolicy.member_scores_loop`) is used where ``vmap`` fails.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import itertools
+import warnings
+from collections.abc import Callable
+from typing import Any, cast
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.distributions import (
+    BernoulliDistribution,
+    CategoricalDistribution,
+    DiagGaussianDistribution,
+)
+from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel, BasePolicy
+from stable_baselines3.common.preprocessing import preprocess_obs
+from stable_baselines3.common.torch_layers import FlattenExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from torch import nn
+from torch.optim.optimizer import register_optimizer_step_post_hook
+
+__all__ = ["BootstrapTable", "EnsemblePolicy", "bootstrap_weights"]
+
+_ACTION_SPACES = (spaces.Discrete, spaces.Box, spaces.MultiBinary)
+_DISTRIBUTIONS: dict[type[spaces.Space[Any]], type[Any]] = {
+    spaces.Discrete: CategoricalDistribution,
+    spaces.Box: DiagGaussianDistribution,
+    spaces.MultiBinary: BernoulliDistribution,
+}
+"""The members' action distribution each supported action space must give."""
+
+_BLOCK = 1024
+"""Rows of bootstrap weights drawn at a time by :class:`BootstrapTable` (one generator each)."""
+
+
+# ---------------------------------------------------------------------- optimizer steps
+_optimizer_steps = 0
+"""Optimizer steps taken in this process since the first ensemble was built."""
+_step_hook: Any = None
+
+
+def _count_step(optimizer: torch.optim.Optimizer, args: Any, kwargs: Any) -> None:
+    global _optimizer_steps
+    _optimizer_steps += 1
+
+
+def _watch_optimizer_steps() -> None:
+    """Count every optimizer step (a global post-step hook, registered once per process).
+
+    The fused Adam kernel (which the learners switch Adam to) updates the parameters without
+    bumping their autograd version counters, so the versions alone cannot tell that an
+    optimizer stepped: the count can.
+    """
+    global _step_hook
+    if _step_hook is None:
+        _step_hook = register_optimizer_step_post_hook(_count_step)
+
+
+# ---------------------------------------------------------------------- bootstrap weights
+def bootstrap_weights(
+    n_members: int, n_rows: int, rng: np.random.Generator | int | None = None
+) -> np.ndarray:
+    """Online-bootstrap weights: one Poisson(1) draw per member and row (Oza & Russell).
+
+    A row's weight ``k`` counts how often the sample appears in the member's bootstrap
+    resample; as the dataset grows the Poisson(1) draws approximate resampling with
+    replacement, without redrawing the rows already seen.
+
+    Args:
+        n_members: Number of members K.
+        n_rows: Number of rows (samples).
+        rng: The generator (or a seed for one).
+
+    Returns:
+        A float32 array of shape (K, n_rows) of non-negative integers.
+    """
+    generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    return generator.poisson(1.0, size=(n_members, n_rows)).astype(np.float32)
+
+
+class BootstrapTable:
+    """Bootstrap weights of a growing dataset: a fixed (K,) column of weights per row.
+
+    Rows are drawn in blocks of :data:`_BLOCK`, each block from a generator seeded by the
+    table's key and the block's index, so a row's weights depend only on the seed and the row:
+    not on the order in which rows were asked for or on how the table grew.
+
+    Args:
+        n_members: Number of members K.
+        seed: Seed of the weights (None: fresh entropy, recorded in :meth:`state`).
+    """
+
+    def __init__(self, n_members: int, seed: int | None = None) -> None:
+        if isinstance(n_members, bool) or not isinstance(n_members, int | np.integer):
+            raise ValueError(f"n_members must be a positive integer, got {n_members!r}.")
+        if n_members < 1:
+            raise ValueError(f"n_members must be a positive integer, got {n_members}.")
+        self.n_members = int(n_members)
+        self._key = np.random.SeedSequence(seed).generate_state(4).astype(np.uint32)
+        self._weights = np.zeros((self.n_members, 0), dtype=np.float32)
+
+    def __len__(self) -> int:
+        """Number of rows drawn so far (a multiple of the block size)."""
+        return int(self._weights.shape[1])
+
+    def _block(self, index: int) -> np.ndarray:
+        entropy = [int(word) for word in self._key] + [int(index)]
+        return bootstrap_weights(self.n_members, _BLOCK, np.random.default_rng(entropy))
+
+    def _grow(self, n_rows: int) -> None:
+        have = len(self) // _BLOCK
+        need = -(-n_rows // _BLOCK)
+        if need > have:
+            blocks = [self._block(index) for index in range(have, need)]
+            self._weights = np.concatenate([self._weights, *blocks], axis=1)
+
+    def weights(self, rows: np.ndarray) -> np.ndarray:
+        """The (K, len(rows)) weights of the dataset rows ``rows``, drawing new rows as needed.
+
+        Args:
+            rows: Non-negative integer row indices (any order, repeats allowed).
+
+        Returns:
+            A float32 array of shape (K, len(rows)).
+
+        Raises:
+            ValueError: For non-integer or negative indices.
+        """
+        index = np.asarray(rows).reshape(-1)
+        if index.size and not np.issubdtype(index.dtype, np.integer):
+            raise ValueError(f"rows must be integer row indices, got dtype {index.dtype}.")
+        index = index.astype(np.int64, copy=False)
+        if index.size == 0:
+            return np.zeros((self.n_members, 0), dtype=np.float32)
+        if index.min() < 0:
+            raise ValueError(f"rows must be non-negative row indices, got {int(index.min())}.")
+        self._grow(int(index.max()) + 1)
+        return self._weights[:, index]
+
+    def state(self) -> dict[str, np.ndarray]:
+        """The table as plain numpy arrays (``key``: uint32 seed words, ``weights``: (K, rows))."""
+        return {"key": self._key.copy(), "weights": self._weights.copy()}
+
+    @classmethod
+    def from_state(cls, state: dict[str, np.ndarray]) -> BootstrapTable:
+        """The table saved by :meth:`state` (rows drawn later continue its stream).
+
+        Raises:
+            ValueError: For arrays that are not a table's.
+        """
+        key = np.asarray(state["key"])
+        weights = np.asarray(state["weights"], dtype=np.float32)
+        if key.shape != (4,) or weights.ndim != 2 or weights.shape[0] < 1:
+            raise ValueError(
+                "A bootstrap table's state is {'key': (4,) uint32, 'weights': (K, rows)}, got "
+                f"key {key.shape} and weights {weights.shape}."
+            )
+        if weights.shape[1] % _BLOCK:
+            raise ValueError(
+                f"A bootstrap table holds whole blocks of {_BLOCK} rows, got {weights.shape[1]}."
+            )
+        table = cls(int(weights.shape[0]))
+        table._key = key.astype(np.uint32)
+        table._weights = weights.copy()
+        return table
+
+
+# ---------------------------------------------------------------------- batched actors
+class _ActorPath(nn.Module):
+    """A member's actor path as a module: what ``functional_call`` maps over the members.
+
+    The wrapped member lives on the meta device (no storage): every parameter and buffer is
+    supplied by ``functional_call``. The observation is already preprocessed.
+    """
+
+    def __init__(self, member: ActorCriticPolicy) -> None:
+        super().__init__()
+        self.member = member
+
+    def forward(self, preprocessed: Any) -> torch.Tensor:
+        member = self.member
+        features = member.pi_features_extractor(preprocessed)
+        return member.action_net(member.mlp_extractor.forward_actor(features))
+
+
+@dataclasses.dataclass
+class _Cache:
+    """What :meth:`EnsemblePolicy.member_scores` keeps between calls (never a submodule).
+
+    A plain object, so that the meta actor is not registered as a submodule of the policy
+    (it would join its ``state_dict`` and ``parameters``); neither pickled nor deep-copied.
+    """
+
+    actor: _ActorPath | None = None
+    """The members' actor path on the meta device, built at the first batched call."""
+    stacked: _Stacked | None = None
+    """The members' stacked weights (None: stack them at the next call)."""
+    vmap_failed: bool = False
+    """Whether ``vmap`` failed on these members (the loop is used from then on)."""
+
+
+@dataclasses.dataclass
+class _Stacked:
+    """The members' stacked parameters and buffers, and what they were stacked from."""
+
+    params: dict[str, torch.Tensor]
+    buffers: dict[str, torch.Tensor]
+    tensors: tuple[torch.Tensor, ...]
+    stamp: tuple[tuple[int, int], ...]
+    steps: int
+
+    def current(self) -> bool:
+        """Whether no optimizer stepped and no tensor was changed or replaced since stacking."""
+        return self.steps == _optimizer_steps and self.stamp == _stamp(self.tensors)
+
+
+def _stamp(tensors: tuple[torch.Tensor, ...]) -> tuple[tuple[int, int], ...]:
+    """Each tensor's autograd version (bumped by in-place writes) and storage address."""
+    return tuple((tensor._version, tensor.data_ptr()) for tensor in tensors)
+
+
+def _drop_cache_hook(module: nn.Module, incompatible_keys: Any) -> None:
+    """A load-state-dict post hook: loaded weights (``assign=True`` too) invalidate the cache."""
+    if isinstance(module, EnsemblePolicy):
+        module.invalidate_cache()
+
+
+def _check_member_class(member_class: Any) -> None:
+    if isinstance(member_class, type) and issubclass(member_class, ActorCriticPolicy):
+        return
+    hint = (
+        f" (the name {member_class!r} is an SB3 algorithm's alias: pass the class itself)"
+        if isinstance(member_class, str)
+        else ""
+    )
+    raise ValueError(
+        f"member_class must be an SB3 ActorCriticPolicy subclass, got {member_class!r}{hint}: "
+        "pass member_class=ActorCriticPolicy (MlpPolicy), MultiInputActorCriticPolicy "
+        "(MultiInputPolicy, for Dict observations) or ActorCriticCnnPolicy (CnnPolicy) from "
+        "stable_baselines3.common.policies."
+    )
+
+
+class EnsemblePolicy(BasePolicy):
+    """K SB3 actor-critic policies acting as one, with their disagreement as novelty signal.
+
+    The ensemble's action (:meth:`_predict`, deterministic) pools the members: the mean of
+    their Gaussian means (Box; ``predict`` then clips to the bounds), the argmax of their mean
+    softmax probabilities (Discrete), or their mean Bernoulli probabilities above one half
+    (MultiBinary). A stochastic action samples from one member drawn uniformly for the call.
+
+    Training: one optimizer over all members' parameters (:attr:`optimizer`). The default
+    learner's loss is :meth:`imitation_loss`, the mean of the members' negative
+    log-likelihoods (every member sees every sample); bootstrap training weighs each member's
+    loss with its own Poisson(1) weights (:meth:`bootstrap_loss`, :class:`BootstrapTable`).
+
+    Saving: ``_get_constructor_parameters()`` holds ``member_class``, ``n_members``,
+    ``member_kwargs`` and ``seed``, and the members are submodules, so SB3's ``state_dict``
+    snapshots and model saves carry them. A policy rebuilt from the parameters gets SB3's dummy
+    (zero) learning-rate schedule, as SB3's own loads do.
+
+    Args:
+        observation_space: Observation space of every member.
+        action_space: Action space of every member: Discrete, Box or MultiBinary.
+        lr_schedule: Learning-rate schedule (the optimizer's rate is ``lr_schedule(1)``).
+        member_class: An SB3 ``ActorCriticPolicy`` subclass (``MlpPolicy``,
+            ``MultiInputPolicy``, ``CnnPolicy``).
+        n_members: Number of members K (at least 2).
+        member_kwargs: The members' other constructor arguments (``net_arch``, ...). Their
+            ``optimizer_class`` and ``optimizer_kwargs`` build the ensemble's one optimizer.
+        seed: Member k is built under ``torch.manual_seed(seed + k)`` (the global generator is
+            restored afterwards); None: built from the global generator, one after another.
+
+    Raises:
+        ValueError: For a ``member_class`` that is not an actor-critic policy class, fewer
+            than two members, another action space, or members whose action distribution is
+            not the plain one of their space (``use_sde``).
+    """
+
+    members: nn.ModuleList
+    """The K member policies."""
+
+    def __init__(
+        self,
+        observation_space: spaces.Space[Any],
+        action_space: spaces.Space[Any],
+        lr_schedule: Schedule,
+        member_class: type[ActorCriticPolicy] = ActorCriticPolicy,
+        n_members: int = 5,
+        member_kwargs: dict[str, Any] | None = None,
+        seed: int | None = None,
+    ) -> None:
+        _check_member_class(member_class)
+        if isinstance(n_members, bool) or not isinstance(n_members, int | np.integer):
+            raise ValueError(f"n_members must be an integer of at least 2, got {n_members!r}.")
+        if n_members < 2:
+            raise ValueError(
+                f"n_members must be at least 2 (disagreement needs two members), got "
+                f"{n_members}: pass n_members=2 or more, or train a single policy instead."
+            )
+        if not isinstance(action_space, _ACTION_SPACES):
+            raise ValueError(
+                f"EnsemblePolicy supports Discrete, Box and MultiBinary action spaces, got "
+                f"{action_space}: wrap the environment so that its actions are one of these."
+            )
+        kwargs = copy.deepcopy(member_kwargs or {})
+        super().__init__(
+            observation_space,
+            action_space,
+            normalize_images=bool(kwargs.get("normalize_images", True)),
+        )
+        self._cache = _Cache()
+        self.member_class = member_class
+        self.n_members = int(n_members)
+        self.member_kwargs = copy.deepcopy(kwargs)
+        self.seed = seed
+        self.members = nn.ModuleList(
+            self._build_member(lr_schedule, k) for k in range(self.n_members)
+        )
+        self._check_members()
+        first = self.member_list()[0]
+        self.optimizer_class = first.optimizer_class
+        self.optimizer_kwargs = first.optimizer_kwargs
+        # As ActorCriticPolicy._build: the optimizer with the schedule's initial rate.
+        make_optimizer: Callable[..., torch.optim.Optimizer] = self.optimizer_class
+        self.optimizer = make_optimizer(
+            self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+        )
+        self.register_load_state_dict_post_hook(_drop_cache_hook)
+        _watch_optimizer_steps()
+
+    def _build_member(self, lr_schedule: Schedule, k: int) -> ActorCriticPolicy:
+        kwargs = copy.deepcopy(self.member_kwargs)
+        if self.seed is None:
+            return self.member_class(
+                self.observation_space, self.action_space, lr_schedule, **kwargs
+            )
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(int(self.seed) + k)
+            return self.member_class(
+                self.observation_space, self.action_space, lr_schedule, **kwargs
+            )
+
+    def member_list(self) -> list[ActorCriticPolicy]:
+        """The members, typed (``members`` is an ``nn.ModuleList``)."""
+        return cast("list[ActorCriticPolicy]", list(self.members))
+
+    def _check_members(self) -> None:
+        first = self.member_list()[0]
+        if isinstance(self.observation_space, spaces.Dict) and isinstance(
+            first.pi_features_extractor, FlattenExtractor
+        ):
+            raise ValueError(
+                "Dict observations need a features extractor per key: pass member_class="
+                "MultiInputActorCriticPolicy (SB3's MultiInputPolicy) from "
+                "stable_baselines3.common.policies."
+            )
+        expected = next(d for s, d in _DISTRIBUTIONS.items() if isinstance(self.action_space, s))
+        if type(first.action_dist) is not expected:
+            raise ValueError(
+                f"The members' action distribution is {type(first.action_dist).__name__}, not "
+                f"the {expected.__name__} of a {type(self.action_space).__name__} space: drop "
+                "use_sde (and any custom distribution) from member_kwargs."
+            )
+
+    # ------------------------------------------------------------------ SB3 interface
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        # The members preprocess with their own normalize_images, which member_kwargs holds.
+        data.pop("normalize_images", None)
+        data.update(
+            lr_schedule=self._dummy_schedule,
+            member_class=self.member_class,
+            n_members=self.n_members,
+            member_kwargs=copy.deepcopy(self.member_kwargs),
+            seed=self.seed,
+        )
+        return data
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The stacked copy and the meta actor are rebuilt on use, not pickled or deep-copied.
+        state = dict(super().__getstate__())
+        state["_cache"] = _Cache()
+        return state
+
+    def train(self, mode: bool = True) -> EnsemblePolicy:
+        """Set the training mode; leaving training mode drops the stacked weights.
+
+        ``predict`` calls ``train(False)`` at every call: only the switch from training to
+        evaluation (as learners do after their gradient steps) drops the cache.
+        """
+        if self.training and not mode:
+            self.invalidate_cache()
+        return super().train(mode)
+
+    def _apply(self, *args: Any, **kwargs: Any) -> Any:
+        # .to(), .cuda(), .float() ...: the stacked copy would be on the old device or dtype.
+        self.invalidate_cache()
+        return super()._apply(*args, **kwargs)
+
+    def forward(self, obs: PyTorchObs, deterministic: bool = False) -> torch.Tensor:
+        """The ensemble's action (:meth:`_predict`)."""
+        return self._predict(obs, deterministic=deterministic)
+
+    # ------------------------------------------------------------------ member scores
+    def invalidate_cache(self) -> None:
+        """Drop the members' stacked weights (rebuilt at the next :meth:`member_scores`).
+
+        Needed only after changes the automatic checks miss: a member's parameters replaced
+        by new tensors without a load (``member.weight = nn.Parameter(...)``), for example.
+        """
+        self._cache.stacked = None
+
+    def _actor_path(self) -> _ActorPath:
+        cache = self._cache
+        if cache.actor is None:
+            cache.actor = _ActorPath(copy.deepcopy(self.member_list()[0]).to("meta"))
+        return cache.actor
+
+    def _stack(self) -> _Stacked:
+        stacked = self._cache.stacked
+        if stacked is not None and stacked.current():
+            return stacked
+        members = list(self.members)
+        with torch.no_grad():
+            params, buffers = torch.func.stack_module_state(members)
+        tensors = tuple(
+            itertools.chain.from_iterable(
+                itertools.chain(member.parameters(), member.buffers()) for member in members
+            )
+        )
+        stacked = _Stacked(
+            params={f"member.{name}": value.detach() for name, value in params.items()},
+            buffers={f"member.{name}": value for name, value in buffers.items()},
+            tensors=tensors,
+            stamp=_stamp(tensors),
+            steps=_optimizer_steps,
+        )
+        self._cache.stacked = stacked
+        return stacked
+
+    def _stack_with_grad(self) -> tuple[dict[str, torch.Tensor], dict[str, torch.Tensor]]:
+        """The stacked state as a differentiable function of the members' own tensors."""
+        named = [
+            (dict(member.named_parameters()), dict(member.named_buffers()))
+            for member in self.members
+        ]
+        params = {
+            f"member.{name}": torch.stack([p[name] for p, _ in named]) for name in named[0][0]
+        }
+        buffers = {
+            f"member.{name}": torch.stack([b[name] for _, b in named]) for name in named[0][1]
+        }
+        return params, buffers
+
+    def _member_scores_vmap(self, obs: PyTorchObs) -> torch.Tensor:
+        first = self.member_list()[0]
+        preprocessed = preprocess_obs(
+            obs, self.observation_space, normalize_images=first.normalize_images
+        )
+        if torch.is_grad_enabled():
+            params, buffers = self._stack_with_grad()
+        else:
+            stacked = self._stack()
+            params, buffers = stacked.params, stacked.buffers
+        actor = self._actor_path()
+
+        def one(p: dict[str, torch.Tensor], b: dict[str, torch.Tensor], x: Any) -> torch.Tensor:
+            return torch.func.functional_call(actor, (p, b), (x,))
+
+        batched = torch.func.vmap(one, in_dims=(0, 0, None), randomness="different")
+        return batched(params, buffers, preprocessed)
+
+    def member_scores(self, obs: PyTorchObs) -> torch.Tensor:
+        """Every member's action-net output, in one batched forward pass over the members.
+
+        The outputs are the logits (Discrete, MultiBinary) or the Gaussian means (Box) of
+        ``get_distribution``: SB3's preprocessing (``preprocess_obs``), the actor's features
+        extractor, ``mlp_extractor.forward_actor`` and ``action_net``.
+
+        Without gradients (``torch.no_grad``, ``inference_mode``) the members' stacked weights
+        are cached and reused until one of these changes them: any optimizer step in the
+        process (counted by a global post-step hook: the fused Adam kernel does not bump the
+        tensors' version counters), an in-place write to a member's parameter or buffer (its
+        autograd version: ``load_state_dict``, edits under ``no_grad``), a tensor moved or
+        re-pointed (its storage address: ``.to()``, ``.data = ...``), a ``load_state_dict``
+        of the ensemble (``assign=True`` too), ``train(False)`` after training, or
+        :meth:`invalidate_cache`. With gradients enabled the weights are stacked afresh from
+        the members' own tensors, so the scores are differentiable.
+
+        Falls back to :meth:`member_scores_loop` (with a warning, for the policy's lifetime)
+        where ``vmap`` cannot run the members.
+
+        Args:
+            obs: A batch of observations (tensors, or a dict of them for a Dict space).
+
+        Returns:
+            A tensor of shape (K, n, d), d the action net's output size.
+        """
+        if self._cache.vmap_failed:
+            return self.member_scores_loop(obs)
+        try:
+            return self._member_scores_vmap(obs)
+        except Exception as error:  # vmap's failures come as several exception types
+            scores = self.member_scores_loop(obs)  # raises if the observation is at fault
+            self._cache.vmap_failed = True
+            self.invalidate_cache()
+            warnings.warn(
+                f"EnsemblePolicy: torch.func.vmap cannot batch the members "
+                f"({type(error).__name__}: {error}); their scores are computed one member at "
+                "a time from now on.",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+            return scores
+
+    def member_scores_loop(self, obs: PyTorchObs) -> torch.Tensor:
+        """:meth:`member_scores` computed one member at a time (the reference and fallback)."""
+        scores = []
+        for member in self.member_list():
+            features = BaseModel.extract_features(member, obs, member.pi_features_extractor)
+            scores.append(member.action_net(member.mlp_extractor.forward_actor(features)))
+        return torch.stack(scores)
+
+    # ------------------------------------------------------------------ actions
+    def _obs_tensor(self, obs: Any) -> PyTorchObs:
+        """Tensors pass as they are; numpy observations are converted as ``predict`` does."""
+        if isinstance(obs, torch.Tensor):
+            return obs
+        if isinstance(obs, dict) and all(isinstance(v, torch.Tensor) for v in obs.values()):
+            return obs
+        return self.obs_to_tensor(obs)[0]
+
+    def _clip(self, means: torch.Tensor) -> torch.Tensor:
+        """Box means clipped to the bounds (as ``predict`` clips actions)."""
+        assert isinstance(self.action_space, spaces.Box)
+        low = torch.as_tensor(self.action_space.low.reshape(-1), device=means.device)
+        high = torch.as_tensor(self.action_space.high.reshape(-1), device=means.device)
+        return torch.minimum(torch.maximum(means, low.to(means.dtype)), high.to(means.dtype))
+
+    def member_actions(self, obs: Any) -> np.ndarray:
+        """Every member's deterministic action.
+
+        Discrete: the argmax of its logits; Box: its Gaussian mean clipped to the bounds;
+        MultiBinary: its logits above 0.
+
+        Args:
+            obs: A batch of observations (numpy, converted as ``predict`` converts them, or
+                tensors).
+
+        Returns:
+            An array of shape (K, n, *action_shape), of the action space's dtype.
+        """
+        with torch.no_grad():
+            scores = self.member_scores(self._obs_tensor(obs))
+            if isinstance(self.action_space, spaces.Discrete):
+                actions = scores.argmax(dim=-1)
+            elif isinstance(self.action_space, spaces.Box):
+                actions = self._clip(scores)
+            else:
+                actions = scores > 0
+        shape = (self.n_members, -1, *(self.action_space.shape or ()))
+        return actions.cpu().numpy().reshape(shape).astype(self.action_space.dtype)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> torch.Tensor:
+        """The ensemble's action (see the class); stochastic: one uniformly drawn member's."""
+        if not deterministic:
+            k = int(torch.randint(self.n_members, ()).item())
+            return self.member_list()[k]._predict(observation, deterministic=False)
+        scores = self.member_scores(observation)
+        if isinstance(self.action_space, spaces.Discrete):
+            return torch.softmax(scores, dim=-1).mean(dim=0).argmax(dim=-1)
+        if isinstance(self.action_space, spaces.Box):
+            return scores.mean(dim=0)
+        return (torch.sigmoid(scores).mean(dim=0) > 0.5).to(scores.dtype)
+
+    def disagreement(self, obs: Any) -> np.ndarray:
+        """The members' disagreement per observation: the novelty signal of robot gating.
+
+        Variances are across the members (population variance, divided by K):
+
+        - Box: the mean over action dimensions of the variance of the members' actions
+          (their means clipped to the bounds, as :meth:`member_actions`), each dimension
+          divided by half its range, ``(high - low) / 2`` (1 where the range is infinite or
+          zero): unit free, at most 1 for bounded actions (ThriftyDAgger's novelty).
+        - Discrete: the variance of the members' probability vectors summed over the classes,
+          ``mean_k |p_k - p_bar|^2``: 0 when they agree, at most ``1 - 1/K`` when each puts
+          all its mass on its own action.
+        - MultiBinary: the variance of the members' Bernoulli probabilities summed over the
+          bits.
+
+        Args:
+            obs: A batch of observations (numpy or tensors).
+
+        Returns:
+            A float64 array of shape (n,), 0 where all members agree.
+        """
+        with torch.no_grad():
+            scores = self.member_scores(self._obs_tensor(obs))
+            if isinstance(self.action_space, spaces.Box):
+                half_range = (self.action_space.high - self.action_space.low).reshape(-1) / 2.0
+                usable = np.isfinite(half_range) & (half_range > 0)
+                scale = torch.as_tensor(
+                    np.where(usable, half_range, 1.0), dtype=scores.dtype, device=scores.device
+                )
+                value = (self._clip(scores) / scale).var(dim=0, correction=0).mean(dim=-1)
+            else:
+                if isinstance(self.action_space, spaces.Discrete):
+                    probabilities = torch.softmax(scores, dim=-1)
+                else:
+                    probabilities = torch.sigmoid(scores)
+                value = probabilities.var(dim=0, correction=0).sum(dim=-1)
+        return value.cpu().numpy().astype(np.float64)
+
+    # ------------------------------------------------------------------ losses
+    def imitation_losses_per_member(self, batch: dict[str, Any]) -> torch.Tensor:
+        """Each member's negative log-likelihood of ``batch["actions"]``.
+
+        Args:
+            batch: Tensors with ``obs`` and ``actions``
+                (:func:`~dagger_gym.learners.losses.batch_to_torch`).
+
+        Returns:
+            A tensor of shape (K, n).
+        """
+        obs, actions = batch["obs"], batch["actions"]
+        if not isinstance(self.action_space, spaces.Discrete):
+            actions = actions.float()  # Gaussian and Bernoulli log-probabilities take floats
+        losses = []
+        for member in self.member_list():
+            log_prob = member.get_distribution(obs).log_prob(actions)
+            if log_prob.dim() > 1:
+                log_prob = log_prob.sum(dim=tuple(range(1, log_prob.dim())))
+            losses.append(-log_prob)
+        return torch.stack(losses)
+
+    def bootstrap_loss(self, batch: dict[str, Any], weights: torch.Tensor) -> torch.Tensor:
+        """The members' losses weighed by their bootstrap weights, summed over the members.
+
+        Args:
+            batch: Tensors with ``obs`` and ``actions``.
+            weights: The (K, n) weights (:class:`BootstrapTable` rows of the batch's samples).
+
+        Returns:
+            A tensor of shape (n,): ``sum_k weights[k, i] * loss[k, i]``.
+
+        Raises:
+            ValueError: For weights of another shape.
+        """
+        losses = self.imitation_losses_per_member(batch)
+        weights = torch.as_tensor(weights, dtype=losses.dtype, device=losses.device)
+        if weights.shape != losses.shape:
+            raise ValueError(
+                f"weights must have shape (n_members, batch) = {tuple(losses.shape)}, got "
+                f"{tuple(weights.shape)}: one weight per member and sample."
+            )
+        return (weights * losses).sum(dim=0)
+
+    def imitation_loss(self, obs: PyTorchObs, actions: torch.Tensor) -> torch.Tensor:
+        """The mean over the members of their negative log-likelihoods, shape (n,).
+
+        The default learner's loss (it trains every member on every sample, no bootstrap).
+        """
+        return self.imitation_losses_per_member({"obs": obs, "actions": actions}).mean(dim=0)

@@ -12,15 +12,20 @@ each round by its learner alone on held-out episodes:
 The methods: DAgger (every visited state labelled), HG-DAgger (the learner drives, a simulated
 human takes over where the discrepancy exceeds the gate, as the zoo's entry), SafeDAgger,
 EnsembleDAgger, LazyDAgger and ThriftyDAgger (``interventions_per_round`` = ``--budget``).
-Round 1 of every method is the same expert demonstration. For each (task, method, seed) the
+Round 1 of every method is the same expert demonstration; a round is the same number of env
+steps for all, and the methods that label only some states (HG-DAgger, Safe, Lazy, Thrifty) run
+``--rounds-factor`` times as many rounds, since env steps are cheap and labels are what is
+compared. For each (task, method, seed) the
 script records the labels and interventions (context switches) the expert gave by the first
 round whose score reaches ``--level`` (0.9) of the expert's, prints the mean over the seeds that
-reached it (and how many did), DAgger's labels over the best gated method's, ThriftyDAgger's
+reached it (and how many did; reached means held for two consecutive rounds, since one
+round's score is noisy), DAgger's labels over the best gated method's, ThriftyDAgger's
 realised interventions per round against its budget, and the cost with a price per label and
 per context switch (:class:`~dagger_gym.experts.CostedExpert`'s prices, ``--switch-cost``).
 Writes the curves, score against labels and against interventions, to ``--output``.
 
     python benchmarks/query_efficiency.py [--tasks kart forest fetch] [--seeds 3] [--workers 2]
+        [--rounds-factor 3] [--budget 15] [--save RESULTS.json] [--load A.json B.json ...]
 """
 
 from __future__ import annotations
@@ -231,27 +236,37 @@ def _scores(result: dict[str, Any], distance: float) -> np.ndarray:
 
 
 def reached(result: dict[str, Any], level: float, distance: float) -> tuple[float, float] | None:
-    """(labels, interventions) at the first round at the level, or None."""
+    """(labels, interventions) when the score has held the level for two rounds, or None.
+
+    A single round's score is noisy (10 forests, 3 laps), so the level counts as reached at
+    the second of two consecutive rounds at or above it: what the expert had given by then.
+    """
     scores = _scores(result, distance)
-    hits = np.flatnonzero(scores >= level)
+    hits = np.flatnonzero((scores[:-1] >= level) & (scores[1:] >= level))
     if not len(hits):
         return None
-    first = result["rounds"][int(hits[0])]
-    return first["labels"], first["interventions"]
+    second = result["rounds"][int(hits[0]) + 1]
+    return second["labels"], second["interventions"]
 
 
 def report(results: list[dict[str, Any]], args: argparse.Namespace, distance: float) -> None:
     """The tables: labels and interventions to the level; the budget; the cost."""
     for task in args.tasks:
         print(f"\n## {task}: labels / interventions to {args.level:.0%} of the expert")
-        print("| method | seeds reaching | labels | interventions | cost | last score | s |")
-        print("| --- | --- | --- | --- | --- | --- | --- |")
+        print(
+            "| method | seeds reaching | labels | interventions | cost | labels spent | "
+            "last score | s |"
+        )
+        print("| --- | --- | --- | --- | --- | --- | --- | --- |")
         means: dict[str, float] = {}
+        reaching: dict[str, str] = {}
         for method in args.methods:
             runs = [r for r in results if r["task"] == task and r["method"] == method]
             hits = [h for h in (reached(r, args.level, distance) for r in runs) if h]
             last = np.mean([_scores(r, distance)[-1] for r in runs])
+            spent = np.mean([r["rounds"][-1]["labels"] for r in runs])
             seconds = np.mean([r["seconds"] for r in runs])
+            reaching[method] = f"{len(hits)}/{len(runs)}"
             if hits:
                 labels = float(np.mean([h[0] for h in hits]))
                 switches = float(np.mean([h[1] for h in hits]))
@@ -259,16 +274,32 @@ def report(results: list[dict[str, Any]], args: argparse.Namespace, distance: fl
                 means[method] = labels
                 print(
                     f"| {method} | {len(hits)}/{len(runs)} | {labels:,.0f} | {switches:,.0f} | "
-                    f"{cost:,.0f} | {last:.3f} | {seconds:.0f} |"
+                    f"{cost:,.0f} | {spent:,.0f} | {last:.3f} | {seconds:.0f} |"
                 )
             else:
-                print(f"| {method} | 0/{len(runs)} | - | - | - | {last:.3f} | {seconds:.0f} |")
+                print(
+                    f"| {method} | 0/{len(runs)} | - | - | - | {spent:,.0f} | {last:.3f} | "
+                    f"{seconds:.0f} |"
+                )
         gated = {m: v for m, v in means.items() if m not in ("dagger", "hg-dagger")}
+        if "dagger" not in means and gated and "dagger" in args.methods:
+            best = min(gated, key=gated.get)  # type: ignore[arg-type]
+            spent = max(
+                r["rounds"][-1]["labels"]
+                for r in results
+                if r["task"] == task and r["method"] == "dagger"
+            )
+            print(
+                f"DAgger did not reach the level in {spent:,.0f} labels; {best} reached it at "
+                f"{gated[best]:,.0f} ({reaching[best]} seeds): a ratio of at least "
+                f"{spent / gated[best]:.2f} (goal: at least 3)"
+            )
         if "dagger" in means and gated:
             best = min(gated, key=gated.get)  # type: ignore[arg-type]
             print(
-                f"DAgger's labels / {best}'s: {means['dagger'] / gated[best]:.2f} "
-                f"(goal: at least 3)"
+                f"DAgger's labels / {best}'s: {means['dagger'] / gated[best]:.2f} (goal: at "
+                f"least 3; over the seeds that reached the level: DAgger {reaching['dagger']}, "
+                f"{best} {reaching[best]})"
             )
         thrifty = [r for r in results if r["task"] == task and r["method"] == "thrifty-dagger"]
         if thrifty:

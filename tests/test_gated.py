@@ -96,7 +96,8 @@ def test_a_label_budget_per_round_ends_each_round() -> None:
 @pytest.mark.parametrize("trainer", [HGDAgger, LazyDAgger], ids=lambda t: t.__name__)
 def test_an_interventions_budget_per_round_holds(trainer: type) -> None:
     budget = "interventions:3/round"
-    model = trainer("MlpPolicy", ENV, seed=0, label_budget=budget, **FAST).learn(1200)
+    extra = {"classifier_steps": 100} if trainer is LazyDAgger else {}
+    model = trainer("MlpPolicy", ENV, seed=0, label_budget=budget, **FAST, **extra).learn(1200)
     assert model.round_history
     for row in model.round_history:
         assert row["interventions"] <= 3

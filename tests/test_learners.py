@@ -135,7 +135,8 @@ def test_cached_batches_equal_the_numpy_ones_and_follow_the_dataset():
     indices = np.array([5, 0, 299, 5])
     expected = batch_to_torch(dataset.get(indices), torch.device("cpu"))
     batch = tensors.batch(dataset, indices, torch.device("cpu"))
-    assert batch.keys() == expected.keys()
+    assert batch.keys() == {*expected.keys(), "rows"}
+    assert batch["rows"].tolist() == indices.tolist()  # which rows (bootstrap weights are per row)
     for key, value in expected.items():
         assert batch[key].dtype == value.dtype and torch.equal(batch[key], value), key
     dataset.weights[5] = 7.0  # an edit in place is seen without a rebuild

@@ -18,7 +18,6 @@ the members (:meth:`EnsemblePolicy.member_scores_loop`) is used where ``vmap`` f
 from __future__ import annotations
 
 import copy
-import dataclasses
 import itertools
 import warnings
 from collections.abc import Callable
@@ -37,7 +36,16 @@ from stable_baselines3.common.preprocessing import preprocess_obs
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
-from torch.optim.optimizer import register_optimizer_step_post_hook
+
+from dagger_gym.policies.bootstrap import BootstrapTable, bootstrap_weights
+from dagger_gym.policies.stacked import (
+    ActorPath,
+    StackCache,
+    Stacked,
+    stamp,
+    steps_taken,
+    watch_optimizer_steps,
+)
 
 __all__ = ["BootstrapTable", "EnsemblePolicy", "bootstrap_weights"]
 
@@ -48,195 +56,6 @@ _DISTRIBUTIONS: dict[type[spaces.Space[Any]], type[Any]] = {
     spaces.MultiBinary: BernoulliDistribution,
 }
 """The members' action distribution each supported action space must give."""
-
-_BLOCK = 1024
-"""Rows of bootstrap weights drawn at a time by :class:`BootstrapTable` (one generator each)."""
-
-
-# ---------------------------------------------------------------------- optimizer steps
-_optimizer_steps = 0
-"""Optimizer steps taken in this process since the first ensemble was built."""
-_step_hook: Any = None
-
-
-def _count_step(optimizer: torch.optim.Optimizer, args: Any, kwargs: Any) -> None:
-    global _optimizer_steps
-    _optimizer_steps += 1
-
-
-def _watch_optimizer_steps() -> None:
-    """Count every optimizer step (a global post-step hook, registered once per process).
-
-    The fused Adam kernel (which the learners switch Adam to) updates the parameters without
-    bumping their autograd version counters, so the versions alone cannot tell that an
-    optimizer stepped: the count can.
-    """
-    global _step_hook
-    if _step_hook is None:
-        _step_hook = register_optimizer_step_post_hook(_count_step)
-
-
-# ---------------------------------------------------------------------- bootstrap weights
-def bootstrap_weights(
-    n_members: int, n_rows: int, rng: np.random.Generator | int | None = None
-) -> np.ndarray:
-    """Online-bootstrap weights: one Poisson(1) draw per member and row (Oza & Russell).
-
-    A row's weight ``k`` counts how often the sample appears in the member's bootstrap
-    resample; as the dataset grows the Poisson(1) draws approximate resampling with
-    replacement, without redrawing the rows already seen.
-
-    Args:
-        n_members: Number of members K.
-        n_rows: Number of rows (samples).
-        rng: The generator (or a seed for one).
-
-    Returns:
-        A float32 array of shape (K, n_rows) of non-negative integers.
-    """
-    generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-    return generator.poisson(1.0, size=(n_members, n_rows)).astype(np.float32)
-
-
-class BootstrapTable:
-    """Bootstrap weights of a growing dataset: a fixed (K,) column of weights per row.
-
-    Rows are drawn in blocks of :data:`_BLOCK`, each block from a generator seeded by the
-    table's key and the block's index, so a row's weights depend only on the seed and the row:
-    not on the order in which rows were asked for or on how the table grew.
-
-    Args:
-        n_members: Number of members K.
-        seed: Seed of the weights (None: fresh entropy, recorded in :meth:`state`).
-    """
-
-    def __init__(self, n_members: int, seed: int | None = None) -> None:
-        if isinstance(n_members, bool) or not isinstance(n_members, int | np.integer):
-            raise ValueError(f"n_members must be a positive integer, got {n_members!r}.")
-        if n_members < 1:
-            raise ValueError(f"n_members must be a positive integer, got {n_members}.")
-        self.n_members = int(n_members)
-        self._key = np.random.SeedSequence(seed).generate_state(4).astype(np.uint32)
-        self._weights = np.zeros((self.n_members, 0), dtype=np.float32)
-
-    def __len__(self) -> int:
-        """Number of rows drawn so far (a multiple of the block size)."""
-        return int(self._weights.shape[1])
-
-    def _block(self, index: int) -> np.ndarray:
-        entropy = [int(word) for word in self._key] + [int(index)]
-        return bootstrap_weights(self.n_members, _BLOCK, np.random.default_rng(entropy))
-
-    def _grow(self, n_rows: int) -> None:
-        have = len(self) // _BLOCK
-        need = -(-n_rows // _BLOCK)
-        if need > have:
-            blocks = [self._block(index) for index in range(have, need)]
-            self._weights = np.concatenate([self._weights, *blocks], axis=1)
-
-    def weights(self, rows: np.ndarray) -> np.ndarray:
-        """The (K, len(rows)) weights of the dataset rows ``rows``, drawing new rows as needed.
-
-        Args:
-            rows: Non-negative integer row indices (any order, repeats allowed).
-
-        Returns:
-            A float32 array of shape (K, len(rows)).
-
-        Raises:
-            ValueError: For non-integer or negative indices.
-        """
-        index = np.asarray(rows).reshape(-1)
-        if index.size and not np.issubdtype(index.dtype, np.integer):
-            raise ValueError(f"rows must be integer row indices, got dtype {index.dtype}.")
-        index = index.astype(np.int64, copy=False)
-        if index.size == 0:
-            return np.zeros((self.n_members, 0), dtype=np.float32)
-        if index.min() < 0:
-            raise ValueError(f"rows must be non-negative row indices, got {int(index.min())}.")
-        self._grow(int(index.max()) + 1)
-        return self._weights[:, index]
-
-    def state(self) -> dict[str, np.ndarray]:
-        """The table as plain numpy arrays (``key``: uint32 seed words, ``weights``: (K, rows))."""
-        return {"key": self._key.copy(), "weights": self._weights.copy()}
-
-    @classmethod
-    def from_state(cls, state: dict[str, np.ndarray]) -> BootstrapTable:
-        """The table saved by :meth:`state` (rows drawn later continue its stream).
-
-        Raises:
-            ValueError: For arrays that are not a table's.
-        """
-        key = np.asarray(state["key"])
-        weights = np.asarray(state["weights"], dtype=np.float32)
-        if key.shape != (4,) or weights.ndim != 2 or weights.shape[0] < 1:
-            raise ValueError(
-                "A bootstrap table's state is {'key': (4,) uint32, 'weights': (K, rows)}, got "
-                f"key {key.shape} and weights {weights.shape}."
-            )
-        if weights.shape[1] % _BLOCK:
-            raise ValueError(
-                f"A bootstrap table holds whole blocks of {_BLOCK} rows, got {weights.shape[1]}."
-            )
-        table = cls(int(weights.shape[0]))
-        table._key = key.astype(np.uint32)
-        table._weights = weights.copy()
-        return table
-
-
-# ---------------------------------------------------------------------- batched actors
-class _ActorPath(nn.Module):
-    """A member's actor path as a module: what ``functional_call`` maps over the members.
-
-    The wrapped member lives on the meta device (no storage): every parameter and buffer is
-    supplied by ``functional_call``. The observation is already preprocessed.
-    """
-
-    def __init__(self, member: ActorCriticPolicy) -> None:
-        super().__init__()
-        self.member = member
-
-    def forward(self, preprocessed: Any) -> torch.Tensor:
-        member = self.member
-        features = member.pi_features_extractor(preprocessed)
-        return member.action_net(member.mlp_extractor.forward_actor(features))
-
-
-@dataclasses.dataclass
-class _Cache:
-    """What :meth:`EnsemblePolicy.member_scores` keeps between calls (never a submodule).
-
-    A plain object, so that the meta actor is not registered as a submodule of the policy
-    (it would join its ``state_dict`` and ``parameters``); neither pickled nor deep-copied.
-    """
-
-    actor: _ActorPath | None = None
-    """The members' actor path on the meta device, built at the first batched call."""
-    stacked: _Stacked | None = None
-    """The members' stacked weights (None: stack them at the next call)."""
-    vmap_failed: bool = False
-    """Whether ``vmap`` failed on these members (the loop is used from then on)."""
-
-
-@dataclasses.dataclass
-class _Stacked:
-    """The members' stacked parameters and buffers, and what they were stacked from."""
-
-    params: dict[str, torch.Tensor]
-    buffers: dict[str, torch.Tensor]
-    tensors: tuple[torch.Tensor, ...]
-    stamp: tuple[tuple[int, int], ...]
-    steps: int
-
-    def current(self) -> bool:
-        """Whether no optimizer stepped and no tensor was changed or replaced since stacking."""
-        return self.steps == _optimizer_steps and self.stamp == _stamp(self.tensors)
-
-
-def _stamp(tensors: tuple[torch.Tensor, ...]) -> tuple[tuple[int, int], ...]:
-    """Each tensor's autograd version (bumped by in-place writes) and storage address."""
-    return tuple((tensor._version, tensor.data_ptr()) for tensor in tensors)
 
 
 def _drop_cache_hook(module: nn.Module, incompatible_keys: Any) -> None:
@@ -329,7 +148,7 @@ class EnsemblePolicy(BasePolicy):
             action_space,
             normalize_images=bool(kwargs.get("normalize_images", True)),
         )
-        self._cache = _Cache()
+        self._cache = StackCache()
         self.member_class = member_class
         self.n_members = int(n_members)
         self.member_kwargs = copy.deepcopy(kwargs)
@@ -347,7 +166,7 @@ class EnsemblePolicy(BasePolicy):
             self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
         )
         self.register_load_state_dict_post_hook(_drop_cache_hook)
-        _watch_optimizer_steps()
+        watch_optimizer_steps()
 
     def _build_member(self, lr_schedule: Schedule, k: int) -> ActorCriticPolicy:
         kwargs = copy.deepcopy(self.member_kwargs)
@@ -400,7 +219,7 @@ class EnsemblePolicy(BasePolicy):
     def __getstate__(self) -> dict[str, Any]:
         # The stacked copy and the meta actor are rebuilt on use, not pickled or deep-copied.
         state = dict(super().__getstate__())
-        state["_cache"] = _Cache()
+        state["_cache"] = StackCache()
         return state
 
     def train(self, mode: bool = True) -> EnsemblePolicy:
@@ -431,13 +250,13 @@ class EnsemblePolicy(BasePolicy):
         """
         self._cache.stacked = None
 
-    def _actor_path(self) -> _ActorPath:
+    def _actor_path(self) -> ActorPath:
         cache = self._cache
         if cache.actor is None:
-            cache.actor = _ActorPath(copy.deepcopy(self.member_list()[0]).to("meta"))
+            cache.actor = ActorPath(copy.deepcopy(self.member_list()[0]).to("meta"))
         return cache.actor
 
-    def _stack(self) -> _Stacked:
+    def _stack(self) -> Stacked:
         stacked = self._cache.stacked
         if stacked is not None and stacked.current():
             return stacked
@@ -449,12 +268,12 @@ class EnsemblePolicy(BasePolicy):
                 itertools.chain(member.parameters(), member.buffers()) for member in members
             )
         )
-        stacked = _Stacked(
+        stacked = Stacked(
             params={f"member.{name}": value.detach() for name, value in params.items()},
             buffers={f"member.{name}": value for name, value in buffers.items()},
             tensors=tensors,
-            stamp=_stamp(tensors),
-            steps=_optimizer_steps,
+            stamp=stamp(tensors),
+            steps=steps_taken(),
         )
         self._cache.stacked = stacked
         return stacked

@@ -415,3 +415,14 @@ def test_time_vmap_against_the_loop():
         batched = per_call(policy.member_scores, obs, calls)
         loop = per_call(policy.member_scores_loop, obs, calls)
         print(f"K=5 [64, 64] batch {n}: vmap {batched:.0f} us, loop {loop:.0f} us per call")
+
+
+@pytest.mark.parametrize("space", [DISCRETE, BOX, gym.spaces.MultiBinary(3)], ids=str)
+def test_act_and_disagree_is_predict_and_disagreement_in_one_pass(space) -> None:
+    policy = ensemble(action_space=space)
+    obs = box_obs(9, seed=3).numpy()
+    actions, spread = policy.act_and_disagree(obs)
+    expected = policy.predict(obs, deterministic=True)[0]
+    assert actions.dtype == expected.dtype and actions.shape == expected.shape
+    np.testing.assert_array_equal(actions, expected)
+    np.testing.assert_allclose(spread, policy.disagreement(obs), rtol=1e-6, atol=1e-12)

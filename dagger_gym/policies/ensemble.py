@@ -18,7 +18,6 @@ the members (:meth:`EnsemblePolicy.member_scores_loop`) is used where ``vmap`` f
 from __future__ import annotations
 
 import copy
-import itertools
 import warnings
 from collections.abc import Callable
 from typing import Any, cast
@@ -38,14 +37,7 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
 from dagger_gym.policies.bootstrap import BootstrapTable, bootstrap_weights
-from dagger_gym.policies.stacked import (
-    ActorPath,
-    StackCache,
-    Stacked,
-    stamp,
-    steps_taken,
-    watch_optimizer_steps,
-)
+from dagger_gym.policies.stacked import StackCache, stacked_scores, watch_optimizer_steps
 
 __all__ = ["BootstrapTable", "EnsemblePolicy", "bootstrap_weights"]
 
@@ -250,65 +242,12 @@ class EnsemblePolicy(BasePolicy):
         """
         self._cache.stacked = None
 
-    def _actor_path(self) -> ActorPath:
-        cache = self._cache
-        if cache.actor is None:
-            cache.actor = ActorPath(copy.deepcopy(self.member_list()[0]).to("meta"))
-        return cache.actor
-
-    def _stack(self) -> Stacked:
-        stacked = self._cache.stacked
-        if stacked is not None and stacked.current():
-            return stacked
-        members = list(self.members)
-        with torch.no_grad():
-            params, buffers = torch.func.stack_module_state(members)
-        tensors = tuple(
-            itertools.chain.from_iterable(
-                itertools.chain(member.parameters(), member.buffers()) for member in members
-            )
-        )
-        stacked = Stacked(
-            params={f"member.{name}": value.detach() for name, value in params.items()},
-            buffers={f"member.{name}": value for name, value in buffers.items()},
-            tensors=tensors,
-            stamp=stamp(tensors),
-            steps=steps_taken(),
-        )
-        self._cache.stacked = stacked
-        return stacked
-
-    def _stack_with_grad(self) -> tuple[dict[str, torch.Tensor], dict[str, torch.Tensor]]:
-        """The stacked state as a differentiable function of the members' own tensors."""
-        named = [
-            (dict(member.named_parameters()), dict(member.named_buffers()))
-            for member in self.members
-        ]
-        params = {
-            f"member.{name}": torch.stack([p[name] for p, _ in named]) for name in named[0][0]
-        }
-        buffers = {
-            f"member.{name}": torch.stack([b[name] for _, b in named]) for name in named[0][1]
-        }
-        return params, buffers
-
     def _member_scores_vmap(self, obs: PyTorchObs) -> torch.Tensor:
         first = self.member_list()[0]
         preprocessed = preprocess_obs(
             obs, self.observation_space, normalize_images=first.normalize_images
         )
-        if torch.is_grad_enabled():
-            params, buffers = self._stack_with_grad()
-        else:
-            stacked = self._stack()
-            params, buffers = stacked.params, stacked.buffers
-        actor = self._actor_path()
-
-        def one(p: dict[str, torch.Tensor], b: dict[str, torch.Tensor], x: Any) -> torch.Tensor:
-            return torch.func.functional_call(actor, (p, b), (x,))
-
-        batched = torch.func.vmap(one, in_dims=(0, 0, None), randomness="different")
-        return batched(params, buffers, preprocessed)
+        return stacked_scores(self.member_list(), self._cache, preprocessed)
 
     def member_scores(self, obs: PyTorchObs) -> torch.Tensor:
         """Every member's action-net output, in one batched forward pass over the members.
@@ -406,12 +345,37 @@ class EnsemblePolicy(BasePolicy):
         if not deterministic:
             k = int(torch.randint(self.n_members, ()).item())
             return self.member_list()[k]._predict(observation, deterministic=False)
-        scores = self.member_scores(observation)
+        return self._pooled(self.member_scores(observation))
+
+    def _pooled(self, scores: torch.Tensor) -> torch.Tensor:
+        """The ensemble's deterministic action from the members' scores (K, n, d)."""
         if isinstance(self.action_space, spaces.Discrete):
             return torch.softmax(scores, dim=-1).mean(dim=0).argmax(dim=-1)
         if isinstance(self.action_space, spaces.Box):
             return scores.mean(dim=0)
         return (torch.sigmoid(scores).mean(dim=0) > 0.5).to(scores.dtype)
+
+    def act_and_disagree(self, obs: np.ndarray | dict[str, np.ndarray]) -> tuple[Any, np.ndarray]:
+        """``predict(obs, deterministic=True)[0]`` and :meth:`disagreement`, in one forward pass.
+
+        The robot-gated trainers need both at every step; the members' scores are computed once.
+
+        Args:
+            obs: A batch of numpy observations (a VecEnv's).
+
+        Returns:
+            The actions as ``predict`` returns them, and the disagreement per observation.
+        """
+        if self.training or any(member.training for member in self.members):
+            self.set_training_mode(False)  # as predict does
+        with torch.no_grad():
+            scores = self.member_scores(self._obs_tensor(obs))
+            actions = self._pooled(scores).cpu().numpy()
+            spread = self._spread(scores)
+        actions = actions.reshape((-1, *(self.action_space.shape or ())))
+        if isinstance(self.action_space, spaces.Box):
+            actions = np.clip(actions, self.action_space.low, self.action_space.high)
+        return actions, spread
 
     def disagreement(self, obs: Any) -> np.ndarray:
         """The members' disagreement per observation: the novelty signal of robot gating.
@@ -435,20 +399,23 @@ class EnsemblePolicy(BasePolicy):
             A float64 array of shape (n,), 0 where all members agree.
         """
         with torch.no_grad():
-            scores = self.member_scores(self._obs_tensor(obs))
-            if isinstance(self.action_space, spaces.Box):
-                half_range = (self.action_space.high - self.action_space.low).reshape(-1) / 2.0
-                usable = np.isfinite(half_range) & (half_range > 0)
-                scale = torch.as_tensor(
-                    np.where(usable, half_range, 1.0), dtype=scores.dtype, device=scores.device
-                )
-                value = (self._clip(scores) / scale).var(dim=0, correction=0).mean(dim=-1)
+            return self._spread(self.member_scores(self._obs_tensor(obs)))
+
+    def _spread(self, scores: torch.Tensor) -> np.ndarray:
+        """:meth:`disagreement` from the members' scores (K, n, d)."""
+        if isinstance(self.action_space, spaces.Box):
+            half_range = (self.action_space.high - self.action_space.low).reshape(-1) / 2.0
+            usable = np.isfinite(half_range) & (half_range > 0)
+            scale = torch.as_tensor(
+                np.where(usable, half_range, 1.0), dtype=scores.dtype, device=scores.device
+            )
+            value = (self._clip(scores) / scale).var(dim=0, correction=0).mean(dim=-1)
+        else:
+            if isinstance(self.action_space, spaces.Discrete):
+                probabilities = torch.softmax(scores, dim=-1)
             else:
-                if isinstance(self.action_space, spaces.Discrete):
-                    probabilities = torch.softmax(scores, dim=-1)
-                else:
-                    probabilities = torch.sigmoid(scores)
-                value = probabilities.var(dim=0, correction=0).sum(dim=-1)
+                probabilities = torch.sigmoid(scores)
+            value = probabilities.var(dim=0, correction=0).sum(dim=-1)
         return value.cpu().numpy().astype(np.float64)
 
     # ------------------------------------------------------------------ losses

@@ -9,7 +9,10 @@ no member tensor was written in place or replaced.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import itertools
+from collections.abc import Sequence
 from typing import Any
 
 import torch
@@ -17,7 +20,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from torch import nn
 from torch.optim.optimizer import register_optimizer_step_post_hook
 
-__all__ = ["ActorPath", "StackCache", "Stacked", "stamp", "steps_taken", "watch_optimizer_steps"]
+__all__ = ["ActorPath", "StackCache", "Stacked", "stacked_scores", "watch_optimizer_steps"]
 
 _optimizer_steps = 0
 """Optimizer steps taken in this process since the first ensemble was built."""
@@ -98,3 +101,66 @@ def stamp(tensors: tuple[torch.Tensor, ...]) -> tuple[tuple[int, int], ...]:
 def steps_taken() -> int:
     """Optimizer steps counted so far (:func:`watch_optimizer_steps`)."""
     return _optimizer_steps
+
+
+def stacked_scores(
+    members: Sequence[ActorCriticPolicy], cache: StackCache, preprocessed: Any
+) -> torch.Tensor:
+    """Every member's action-net output in one ``vmap`` over the stacked members, (K, n, d).
+
+    Without gradients the stacked weights in ``cache`` are reused while current (and
+    restacked otherwise); with gradients they are stacked afresh from the members' own tensors,
+    so that the scores are differentiable.
+
+    Args:
+        members: The ensemble's members.
+        cache: The ensemble's cache (the meta actor, the stacked weights).
+        preprocessed: The observations, preprocessed as SB3's ``preprocess_obs`` does.
+    """
+    if torch.is_grad_enabled():
+        params, buffers = _stack_with_grad(members)
+    else:
+        stacked = _stack(members, cache)
+        params, buffers = stacked.params, stacked.buffers
+    if cache.actor is None:
+        cache.actor = ActorPath(copy.deepcopy(members[0]).to("meta"))
+    actor = cache.actor
+
+    def one(p: dict[str, torch.Tensor], b: dict[str, torch.Tensor], x: Any) -> torch.Tensor:
+        return torch.func.functional_call(actor, (p, b), (x,))
+
+    batched = torch.func.vmap(one, in_dims=(0, 0, None), randomness="different")
+    return batched(params, buffers, preprocessed)
+
+
+def _stack(members: Sequence[ActorCriticPolicy], cache: StackCache) -> Stacked:
+    """The members' stacked weights: the cached ones while current, else stacked anew."""
+    stacked = cache.stacked
+    if stacked is not None and stacked.current():
+        return stacked
+    with torch.no_grad():
+        params, buffers = torch.func.stack_module_state(list(members))
+    tensors = tuple(
+        itertools.chain.from_iterable(
+            itertools.chain(member.parameters(), member.buffers()) for member in members
+        )
+    )
+    stacked = Stacked(
+        params={f"member.{name}": value.detach() for name, value in params.items()},
+        buffers={f"member.{name}": value for name, value in buffers.items()},
+        tensors=tensors,
+        stamp=stamp(tensors),
+        steps=steps_taken(),
+    )
+    cache.stacked = stacked
+    return stacked
+
+
+def _stack_with_grad(
+    members: Sequence[ActorCriticPolicy],
+) -> tuple[dict[str, torch.Tensor], dict[str, torch.Tensor]]:
+    """The stacked state as a differentiable function of the members' own tensors."""
+    named = [(dict(m.named_parameters()), dict(m.named_buffers())) for m in members]
+    params = {f"member.{name}": torch.stack([p[name] for p, _ in named]) for name in named[0][0]}
+    buffers = {f"member.{name}": torch.stack([b[name] for _, b in named]) for name in named[0][1]}
+    return params, buffers

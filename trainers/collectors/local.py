@@ -249,9 +249,7 @@ class RoundCollector:
         self.episode_starts = dones
         if after_step is not None:
             after_step()
-        return on_step(
-            CollectedStep(new_observations, rewards, dones, infos, counted, actions, from_expert)
-        )
+        return on_step(CollectedStep(new_observations, rewards, dones, infos, counted))
 
     def close(self) -> None:
         """Nothing to release: the envs belong to the trainer."""

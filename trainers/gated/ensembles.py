@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import torch
 
 from dagger_gym.policies.ensemble import BootstrapTable, EnsemblePolicy
@@ -79,6 +80,11 @@ class EnsembleTrainer:
 
     seed: int | None
     policy: Any
+    deterministic_collection: bool
+    _rollout_stream: Any
+    _step_learner_actions: Any
+    _step_novelty: tuple[Any, np.ndarray] | None = None
+    """The last step's observations and the disagreement computed with their actions."""
 
     @staticmethod
     def _ensemble_init(
@@ -95,9 +101,25 @@ class EnsembleTrainer:
         )
         return policy_class
 
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_step_novelty"]  # type: ignore[misc]
+
     def _loss_fn(self) -> Any:
         return BootstrapLoss(BootstrapTable(self.policy.n_members, self.seed))
 
+    def _learner_actions(self, obs: Any) -> np.ndarray:
+        # The ensemble's actions and its disagreement from one forward pass of the members:
+        # the gate reads the disagreement of this step's observations (:meth:`_novelty`).
+        if not self.deterministic_collection or self._rollout_stream is not None:
+            return super()._learner_actions(obs)  # type: ignore[misc]
+        actions, novelty = self.policy.act_and_disagree(obs)
+        self._step_novelty = (obs, novelty)
+        self._step_learner_actions = actions  # the account's gate precision reads them
+        return np.asarray(actions)
+
     def _novelty(self, obs: Any) -> Any:
         """The members' disagreement at ``obs`` (:meth:`EnsemblePolicy.disagreement`)."""
+        step = self._step_novelty
+        if step is not None and step[0] is obs:  # computed with this step's actions
+            return step[1]
         return self.policy.disagreement(obs)

@@ -120,15 +120,18 @@ class ThriftyDAgger(EnsembleTrainer, GatedDAgger):  # type: ignore[misc]
         self._pending: list[list[tuple[np.ndarray, bool]]] = []
         self._acted: np.ndarray | None = None
         self._visited: list[Any] = []
+        self._visited_rows = 0
         self._fired = 0
         self._round_steps = 0
+        self._flat_memo: tuple[Any, np.ndarray] | None = None
+        self._risk_memo: tuple[Any, np.ndarray, np.ndarray] | None = None
         self._share = np.inf
         """The fraction of the learner's steps the gate should ask at (set by calibration)."""
         super().__init__(policy, env, expert, **kwargs)
 
     def _excluded_save_params(self) -> list[str]:
         names = ["_critic", "_critic_x", "_critic_y", "_pending", "_acted", "_visited", "_fired"]
-        names += ["_share", "_round_steps"]
+        names += ["_share", "_round_steps", "_flat_memo", "_risk_memo", "_visited_rows"]
         return [*super()._excluded_save_params(), *names]
 
     @property
@@ -140,13 +143,21 @@ class ThriftyDAgger(EnsembleTrainer, GatedDAgger):  # type: ignore[misc]
 
     # ------------------------------------------------------------------ the gate
     def _features(self, obs: Any, actions: np.ndarray) -> np.ndarray:
-        flat = flat_observations(self.observation_space, obs)
+        memo = self._flat_memo  # a step flattens its observations once (gate, hand-back, data)
+        if memo is None or memo[0] is not obs:
+            memo = self._flat_memo = (obs, flat_observations(self.observation_space, obs))
+        flat = memo[1]
         return np.concatenate([flat, np.asarray(actions, np.float32).reshape(len(flat), -1)], 1)
 
     def _risk(self, obs: Any, actions: np.ndarray) -> np.ndarray:
         if self._critic is None:
             return np.zeros(len(actions))
-        return self._critic.probability(self._features(obs, actions))
+        memo = self._risk_memo  # the gate and the hand-back ask for the same step's risk
+        if memo is not None and memo[0] is obs and memo[1] is actions:
+            return memo[2]
+        risk = self._critic.probability(self._features(obs, actions))
+        self._risk_memo = (obs, actions, risk)
+        return risk
 
     def _gate(self, obs: Any, learner: np.ndarray) -> dict[str, np.ndarray]:
         novelty, risk = self._novelty(obs), self._risk(obs, learner)
@@ -206,8 +217,9 @@ class ThriftyDAgger(EnsembleTrainer, GatedDAgger):  # type: ignore[misc]
     def _behaviour_actions(self, obs: Any, labels: Any) -> tuple[np.ndarray, np.ndarray]:
         actions, from_expert = super()._behaviour_actions(obs, labels)
         self._acted = self._features(obs, actions)
-        if sum(_rows(batch) for batch in self._visited) < _CALIBRATION_ROWS:
+        if self._visited_rows < _CALIBRATION_ROWS:
             self._visited.append(_copy_rows(obs))
+            self._visited_rows += _rows(obs)
         return actions, from_expert
 
     def _observe_step(self, step: CollectedStep) -> None:
@@ -247,6 +259,7 @@ class ThriftyDAgger(EnsembleTrainer, GatedDAgger):  # type: ignore[misc]
                     seed = 0 if self.seed is None else self.seed
                     self._critic = BinaryMLP(x.shape[1], seed=seed)
                 stats["critic_loss"] = self._critic.fit(x, y, self.critic_steps)
+                self._risk_memo = None
             stats["failure_rate"] = float(np.mean(y == 1.0))
         self._calibrate()
         stats["novelty_threshold"] = self.novelty_threshold
@@ -255,7 +268,7 @@ class ThriftyDAgger(EnsembleTrainer, GatedDAgger):  # type: ignore[misc]
 
     def _calibrate(self) -> None:
         """Thresholds at which the round's states would ask N times in a learner's round."""
-        visited, self._visited = self._visited, []
+        visited, self._visited, self._visited_rows = self._visited, [], 0
         if not visited or all(value is not None for value in self.fixed_thresholds):
             return
         obs = _join_rows(visited)

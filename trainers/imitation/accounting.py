@@ -153,11 +153,7 @@ class QueryAccount:
         return (self._last[:, 0] == episode_ids) & (self._last[:, 1] == episode_steps - 1)
 
     def asked(
-        self,
-        mask: np.ndarray,
-        episode_ids: np.ndarray,
-        episode_steps: np.ndarray,
-        disagreed: np.ndarray | None = None,
+        self, mask: np.ndarray, episode_ids: np.ndarray, episode_steps: np.ndarray
     ) -> np.ndarray:
         """Count the labels of one step (the envs ``mask`` selects); returns the new runs.
 
@@ -165,8 +161,6 @@ class QueryAccount:
             mask: The envs whose label the step kept.
             episode_ids: The envs' episode ids.
             episode_steps: The envs' steps in their episodes.
-            disagreed: Per env, whether the learner's action was far from the expert's label
-                (read at the envs that start an intervention; None: not measured).
 
         Returns:
             The mask of envs whose intervention starts at this step.
@@ -180,10 +174,12 @@ class QueryAccount:
         self.labels_total += n_labels
         self.interventions += n_starts
         self.interventions_total += n_starts
-        if disagreed is not None and n_starts:
-            self.gate_checked += n_starts
-            self.gate_hits += int(np.sum(np.asarray(disagreed)[starts]))
         return starts
+
+    def note_precision(self, disagreed: np.ndarray) -> None:
+        """Count, for the interventions a step started, whether each found a disagreement."""
+        self.gate_checked += len(disagreed)
+        self.gate_hits += int(np.sum(disagreed))
 
     def add_rows(self, episodes: np.ndarray, steps: np.ndarray) -> None:
         """Count a round from its rows alone (collected elsewhere: on Ray).

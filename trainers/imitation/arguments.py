@@ -14,6 +14,7 @@ import gymnasium as gym
 import numpy as np
 
 from dagger_gym.naming import did_you_mean
+from dagger_gym.trainers.imitation.accounting import LabelBudget
 
 __all__ = [
     "RENAMED",
@@ -116,6 +117,22 @@ def check_n_envs(n_envs: Any, env: Any) -> int:
 COLLECTORS = ("local", "ray")
 DEFAULT_WORKERS = 2
 """Ray workers when ``collector="ray"`` and ``num_workers`` is left out."""
+
+
+def check_label_budget(label_budget: Any, collector: str) -> Any:
+    """``label_budget`` as given, once it parses (:meth:`LabelBudget.parse`) and fits the collector.
+
+    Raises:
+        ValueError: For a budget that does not parse (naming the forms), or an interventions
+            budget with ``collector="ray"`` (interventions are counted step by step here).
+    """
+    budget = LabelBudget.parse(label_budget)
+    if collector == "ray" and budget is not None and budget.interventions:
+        raise ValueError(
+            'An interventions budget is counted step by step in this process; collector="ray" '
+            "collects elsewhere: use the local collector, or a labels budget."
+        )
+    return label_budget
 
 
 def check_collector(

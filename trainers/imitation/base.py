@@ -50,10 +50,10 @@ from dagger_gym.learners.hedge import Hedge
 from dagger_gym.policies import LinearPolicy, is_composite
 from dagger_gym.trainers.collectors.ray.collector import check_collector_kwargs
 from dagger_gym.trainers.files.serialization import SafeSerialization
-from dagger_gym.trainers.imitation.accounting import LabelBudget
 from dagger_gym.trainers.imitation.arguments import (
     check_collector,
     check_eval_episodes,
+    check_label_budget,
     check_n_envs,
     check_round_ends,
     check_round_size,
@@ -212,13 +212,7 @@ class ImitationAlgorithm(
             type(self), collector, self.n_envs, num_workers, envs_per_worker, round_ends
         )
         self.collector_type = collector
-        self._budget = LabelBudget.parse(label_budget)
-        self.label_budget = label_budget
-        if collector == "ray" and self._budget is not None and self._budget.interventions:
-            raise ValueError(
-                'An interventions budget is counted step by step in this process; collector="ray" '
-                "collects elsewhere: use the local collector, or a labels budget."
-            )
+        self.label_budget = check_label_budget(label_budget, collector)
         self.ray_address = ray_address
         self.collector_kwargs = dict(collector_kwargs or {})
         check_collector_kwargs(self.collector_kwargs)  # a typo named now, not at learn

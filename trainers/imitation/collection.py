@@ -19,6 +19,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 
 from dagger_gym.experts import Expert
 from dagger_gym.trainers.collectors.local import RoundCollector
+from dagger_gym.trainers.imitation.accounting import LabelBudget
 from dagger_gym.trainers.imitation.hooks import RoundHooks
 from dagger_gym.trainers.loop.evaluation import RoundEvaluator, evaluation_seed
 from dagger_gym.trainers.loop.protocol import CollectedRound, CollectedStep, Collector
@@ -49,7 +50,12 @@ class SB3Collection(RoundHooks, _SB3):  # type: ignore[misc, valid-type]
     _next_episode: int
     _evaluator: RoundEvaluator | None
     _callback: Any
-    _budget: Any
+    label_budget: Any
+
+    @property
+    def _budget(self) -> LabelBudget | None:
+        """The label budget (:class:`LabelBudget`), parsed from ``label_budget``."""
+        return LabelBudget.parse(self.label_budget)
 
     def _optimizers(self) -> list[Any]:
         raise NotImplementedError

@@ -21,7 +21,7 @@ from dagger_gym.data import check_compatible as check_dataset_fits
 from dagger_gym.experts import Expert
 from dagger_gym.policies import is_composite
 from dagger_gym.trainers.files.checkpoint import check_checkpoint_dir
-from dagger_gym.trainers.imitation.accounting import LabelBudget, QueryAccount
+from dagger_gym.trainers.imitation.accounting import QueryAccount
 from dagger_gym.trainers.imitation.arguments import check_collector
 from dagger_gym.trainers.imitation.training_env import prepare_training_env
 from dagger_gym.trainers.loop.best import BestRound
@@ -179,7 +179,6 @@ class ImitationFiles:
             "best",  # as _best_saved: plain numbers; the snapshot is not kept in the file
             "eval_env_arg",
             "_account",  # as _account_saved: the totals
-            "_budget",  # rebuilt from label_budget
             "_step_learner_actions",
         ]
 
@@ -198,8 +197,7 @@ class ImitationFiles:
 
 
 def _restore_account(model: Any) -> None:
-    """The label budget parsed again, and the account's totals (a budget goes on from them)."""
-    model._budget = LabelBudget.parse(model.__dict__.get("label_budget"))
+    """The account's totals (a label budget goes on from them)."""
     saved = model.__dict__.pop("_account_saved", None)
     model._account = None
     if saved:

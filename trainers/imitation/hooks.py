@@ -203,17 +203,13 @@ class RoundHooks:
         account = self.query_account
         if len(mask) != account.n_envs:  # a Ray replica or a rollout: not this account's envs
             return
-        ids, steps = collector.episode_ids, collector.episode_steps
-        starts = mask & ~account.ongoing(ids, steps)
-        disagreed = None
+        starts = account.asked(mask, collector.episode_ids, collector.episode_steps)
         if starts.any() and learner is not None and len(learner) == len(mask):
-            disagreed = np.zeros(len(mask), dtype=bool)
             gap = action_discrepancy(self.action_space, labels[starts], learner[starts])
-            disagreed[starts] = gap > self.disagreement_threshold
-        new = account.asked(mask, ids, steps, disagreed)
+            account.note_precision(gap > self.disagreement_threshold)
         charge = getattr(self.expert, "charge", None)
         if charge is not None:
-            charge(int(mask.sum()), int(new.sum()))
+            charge(int(mask.sum()), int(starts.sum()))
 
     def _behaviour_actions(self, obs: Any, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Who acts during collection: returns the actions and a mask of expert actions.

@@ -98,10 +98,6 @@ class CollectedStep:
     infos: list[dict[str, Any]]
     counted: int
     """Env steps this step counts for: ``n_envs``, or fewer on a round's last, partial step."""
-    actions: np.ndarray | None = None
-    """The actions executed (None from Ray: the workers keep them)."""
-    from_expert: np.ndarray | None = None
-    """Which envs executed the expert's action."""
 
 
 @dataclass
